@@ -1,0 +1,90 @@
+"""The forward RGB camera: MuJoCo offscreen rendering at the native 1024x750, resized to 512x384.
+
+Intrinsics follow MuJoCo's vertical field of view with square native pixels and the principal point at the
+image centre; pixel (u, v) spans [u, u+1) x [v, v+1), so its centre is at (u+0.5, v+0.5) (Open3D's
+``create_rays_pinhole`` convention). The resize scales x and y separately (0.5 and 0.512 by default), and K
+with them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import mujoco
+import numpy as np
+
+from sim.simulator import Simulator
+from sim.world.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """Native render size, output size, and the culling distance for terrain tiles (metres)."""
+
+    native_width: int = 1024
+    native_height: int = 750
+    width: int = 512
+    height: int = 384
+    draw_distance_m: float = 260.0
+    haze: bool = True
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """One image with its time (s), intrinsics K (3x3) and pose T_world_camera (4x4, OpenCV axes)."""
+
+    t: float
+    image: np.ndarray
+    K: np.ndarray
+    pose_camera_in_world: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.image.ndim != 3 or self.image.shape[2] != 3 or self.image.dtype != np.uint8:
+            raise ValueError(f"image must be HxWx3 uint8, got {self.image.shape} {self.image.dtype}")
+
+
+def intrinsics(fovy_deg: float, native_w: int, native_h: int, out_w: int, out_h: int) -> np.ndarray:
+    """K of the resized image for a native render with vertical field of view ``fovy_deg``."""
+    f = (native_h / 2) / np.tan(np.radians(fovy_deg) / 2)
+    sx, sy = out_w / native_w, out_h / native_h
+    return np.array([[f * sx, 0, native_w / 2 * sx], [0, f * sy, native_h / 2 * sy], [0, 0, 1.0]])
+
+
+class Camera:
+    """Renders the vehicle's front camera; only terrain tiles near and ahead of it are drawn."""
+
+    def __init__(self, sim: Simulator, spec: CameraSpec = CameraSpec()) -> None:
+        self.sim, self.spec = sim, spec
+        self.renderer = mujoco.Renderer(sim.model, spec.native_height, spec.native_width)
+        self.option = mujoco.MjvOption()
+        self.option.geomgroup[HIDDEN_GROUP] = 0
+        self.option.geomgroup[3] = 0
+        self.K = intrinsics(float(sim.model.cam_fovy[sim.camera_id]), spec.native_width, spec.native_height,
+                            spec.width, spec.height)
+
+    def cull(self, pose_camera: np.ndarray) -> None:
+        """Show tiles within the draw distance whose centre is not behind the camera."""
+        idx = self.sim.scene_index
+        rel = idx.tile_centres - pose_camera[:2, 3]
+        fwd = pose_camera[:2, 2] / max(np.linalg.norm(pose_camera[:2, 2]), 1e-9)
+        ahead = rel @ fwd
+        dist = np.linalg.norm(rel, axis=1)
+        show = (dist < self.spec.draw_distance_m) & ((ahead > -20.0) | (dist < 30.0))
+        groups = self.sim.model.geom_group
+        for ids, visible in zip(idx.tile_geoms, show, strict=True):
+            groups[ids] = VISIBLE_GROUP if visible else HIDDEN_GROUP
+
+    def render(self) -> CameraFrame:
+        """Render, resize and stamp the current view."""
+        T = self.sim.camera_pose()
+        self.cull(T)
+        self.renderer.update_scene(self.sim.data, camera=self.sim.camera_id, scene_option=self.option)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_FOG] = self.spec.haze
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        native = self.renderer.render()
+        img = cv2.resize(native, (self.spec.width, self.spec.height), interpolation=cv2.INTER_AREA)
+        return CameraFrame(self.sim.time, img, self.K.copy(), T)
+
+    def close(self) -> None:
+        self.renderer.close()

@@ -1,0 +1,153 @@
+"""Assemble the MuJoCo model: terrain heightfield tiles with painted textures, merged object meshes,
+sky, sun and haze from the biomes, plus the vehicle.
+
+Rendering cost follows triangles, so every tile (its heightfield and its objects) can be hidden by moving
+its geoms to a geom group the renderer switches off; ``TileCuller`` keeps only tiles near and ahead of the
+camera visible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from sim.vehicle.atv import AtvSpec, actuators_xml, atv_body_xml
+from sim.world.objects import ObjectPart
+from sim.world.textures import GroundPainter, paint_atlas
+from sim.world.world import World
+
+EXTENT_M = 100.0
+"""MuJoCo's model extent; znear, zfar and fog distances are given relative to it."""
+VISIBLE_GROUP, HIDDEN_GROUP = 0, 4
+TIMESTEP_S = 0.004
+
+
+def _base_xml(world: World, atv: AtvSpec, width: int, height: int) -> str:
+    sky = world.biomes[0].sky
+    az, el = np.radians(sky.sun_azimuth_deg), np.radians(sky.sun_elevation_deg)
+    sun = -np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    start, yaw = world.start_pose()
+    start = start + [0, 0, atv.ride_height_m + 0.05]
+
+    def rgb(c):
+        return " ".join(f"{v:.3f}" for v in c)
+
+    return f"""
+<mujoco model="alter_world">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{TIMESTEP_S}" integrator="implicitfast" cone="elliptic"/>
+  <statistic extent="{EXTENT_M}" center="{start[0]} {start[1]} {start[2]}"/>
+  <visual>
+    <global offwidth="{width}" offheight="{height}"/>
+    <quality shadowsize="0" offsamples="0"/>
+    <map znear="{0.05 / EXTENT_M}" zfar="{1200 / EXTENT_M}" fogstart="{sky.haze_start_m / EXTENT_M}"
+         fogend="{sky.haze_end_m / EXTENT_M}" haze="0.4"/>
+    <headlight ambient="{rgb(sky.ambient)}" diffuse="0 0 0" specular="0 0 0"/>
+    <rgba fog="{rgb(sky.haze_color)} 1" haze="{rgb(sky.haze_color)} 1"/>
+  </visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="{rgb(sky.zenith)}" rgb2="{rgb(sky.horizon)}"
+             width="256" height="256"/>
+  </asset>
+  <worldbody>
+    <light name="sun" directional="true" castshadow="false" dir="{sun[0]:.4f} {sun[1]:.4f} {sun[2]:.4f}"
+           diffuse="{rgb(sky.sun_color)}" specular="0.05 0.05 0.05" pos="0 0 500"/>
+    {atv_body_xml(atv, start, yaw)}
+  </worldbody>
+  {actuators_xml(atv)}
+</mujoco>"""
+
+
+@dataclass
+class SceneIndex:
+    """Which geoms belong to which terrain tile, for culling."""
+
+    tile_centres: np.ndarray
+    """(T, 2) world xy of each tile's centre."""
+    tile_geoms: list[np.ndarray]
+    """Per tile, the ids of its geoms (heightfield and object meshes)."""
+
+
+def _add_tiles(spec: mujoco.MjSpec, world: World, painter: GroundPainter) -> list[list[str]]:
+    t = world.terrain
+    k, half = t.tile_cells, t.tile_m / 2
+    names = []
+    for r, c in t.tiles:
+        h = t.height[r * k:(r + 1) * k + 1, c * k:(c + 1) * k + 1]
+        lo, hi = float(h.min()), float(h.max())
+        span = max(hi - lo, 0.01)
+        tag = f"{r}_{c}"
+        spec.add_hfield(name=f"hf_{tag}", size=[half, half, span, 0.5], nrow=k + 1, ncol=k + 1,
+                        userdata=((h - lo) / span).ravel().tolist())
+        img = painter.paint(int(r), int(c))
+        tex = spec.add_texture(name=f"tx_{tag}", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                               width=img.shape[1], height=img.shape[0], nchannel=3)
+        tex.data = img.tobytes()
+        mat = spec.add_material(name=f"mt_{tag}", texrepeat=[1, 1], texuniform=False,
+                                specular=0.05, shininess=0.1)
+        mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"tx_{tag}"
+        x, y = t.origin + (np.array([c, r]) + 0.5) * t.tile_m
+        spec.worldbody.add_geom(name=f"ground_{tag}", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"hf_{tag}",
+                                material=f"mt_{tag}", pos=[x, y, lo], contype=1, conaffinity=1,
+                                friction=[1.0, 0.02, 0.002])
+        names.append([f"ground_{tag}"])
+    return names
+
+
+def _palette(world: World, material: str, biome: int) -> list:
+    b = world.biomes[biome]
+    return {"trunk": [b.trees.trunk_color], "crown": b.trees.crown_colors, "bushes": b.bushes.colors,
+            "rocks": b.rocks.colors, "logs": b.logs.colors}[material]
+
+
+def _add_objects(spec: mujoco.MjSpec, world: World, parts: list[ObjectPart], tile_names: list[list[str]],
+                 rng: np.random.Generator) -> None:
+    """One mesh per (tile, part, biome), textured from a per-(material, biome) atlas."""
+    t = world.terrain
+    tile_index = {(int(r), int(c)): i for i, (r, c) in enumerate(t.tiles)}
+    made = set()
+    for pi, part in enumerate(parts):
+        key = part.tile[:, 0] * 100_000 + part.tile[:, 1]
+        for b in np.unique(part.biome):
+            mat = f"{part.material}_{b}"
+            if mat not in made:
+                img = paint_atlas(_palette(world, part.material, int(b)), rng)
+                tex = spec.add_texture(name=f"tx_{mat}", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                                       width=img.shape[1], height=img.shape[0], nchannel=3)
+                tex.data = img.tobytes()
+                m = spec.add_material(name=f"mt_{mat}", specular=0.05, shininess=0.1)
+                m.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"tx_{mat}"
+                made.add(mat)
+            for kv in np.unique(key[part.biome == b]):
+                sel = (key == kv) & (part.biome == b)
+                r, c = int(kv // 100_000), int(kv % 100_000)
+                if (r, c) not in tile_index:
+                    continue
+                n = int(sel.sum())
+                verts = part.vertices[sel].reshape(-1, 3)
+                nv = part.vertices.shape[1]
+                fpi = part.faces_per_instance
+                faces = part.faces[: fpi].reshape(1, fpi, 3) + (np.arange(n) * nv)[:, None, None]
+                name = f"obj{pi}_{b}_{r}_{c}"
+                spec.add_mesh(name=name, uservert=verts.ravel().tolist(), userface=faces.ravel().tolist(),
+                              usertexcoord=part.uv[sel].reshape(-1, 2).ravel().tolist())
+                spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=name,
+                                        material=f"mt_{mat}", contype=0, conaffinity=0)
+                tile_names[tile_index[(r, c)]].append(name)
+
+
+def build_model(world: World, atv: AtvSpec, width: int = 1024, height: int = 768) -> tuple[mujoco.MjModel,
+                                                                                           SceneIndex]:
+    """Compile the MuJoCo model of world + vehicle; offscreen buffers sized for ``width`` x ``height``."""
+    spec = mujoco.MjSpec.from_string(_base_xml(world, atv, width, height))
+    rng = np.random.default_rng(world.texture_seed)
+    painter = GroundPainter(world.terrain, world.biomes, rng, world.spec.texture_px)
+    names = _add_tiles(spec, world, painter)
+    _add_objects(spec, world, world.parts, names, rng)
+    model = spec.compile()
+    ids = [np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in tile]) for tile in names]
+    t = world.terrain
+    centres = t.origin + (t.tiles[:, ::-1] + 0.5) * t.tile_m
+    return model, SceneIndex(centres, ids)

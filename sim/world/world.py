@@ -1,0 +1,135 @@
+"""The world: trail, terrain, objects and the one triangle soup that rendering, LiDAR and truth share.
+
+Every triangle carries its semantic surface class, its object's height above ground (0 for terrain) and its
+slope (degrees). The same triangles go to MuJoCo (terrain as heightfield tiles, objects as merged meshes)
+and to an Open3D ``RaycastingScene`` (LiDAR and truth). A world is a pure function of its spec and seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import open3d as o3d
+
+from sim.world.biome import Biome, load_biome
+from sim.world.classes import Surface
+from sim.world.objects import ObjectPart, build_objects
+from sim.world.route import RouteSpec, Trail, build_trail
+from sim.world.terrain import Terrain, TerrainSpec, build_terrain
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """What the world is built from: a route, the terrain grid, texture resolution and a seed."""
+
+    route: RouteSpec = field(default_factory=RouteSpec)
+    terrain: TerrainSpec = field(default_factory=TerrainSpec)
+    texture_px: int = 256
+    """Texture size (pixels per side) of one terrain tile."""
+    seed: int = 0
+
+
+@dataclass
+class Triangles:
+    """A triangle soup with per-triangle attributes (all arrays index by triangle)."""
+
+    vertices: np.ndarray
+    """(V, 3) float32 world metres."""
+    faces: np.ndarray
+    """(F, 3) uint32."""
+    surface: np.ndarray
+    """(F,) uint8 ``Surface``."""
+    object_height: np.ndarray
+    """(F,) float32 metres; 0 for terrain."""
+    slope_deg: np.ndarray
+    """(F,) float32 angle of the face normal from vertical."""
+    normals: np.ndarray
+    """(F, 3) float32 unit normals."""
+
+
+def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices, faces and per-face classes of every built tile, two triangles per grid cell."""
+    ny, nx = terrain.shape
+    rows, cols = np.mgrid[0:ny, 0:nx]
+    x, y = terrain.vertex_xy(rows, cols)
+    verts = np.stack([x, y, terrain.height], -1).reshape(-1, 3).astype(np.float32)
+    keep = np.zeros((ny - 1, nx - 1), bool)
+    k = terrain.tile_cells
+    for r, c in terrain.tiles:
+        keep[r * k:(r + 1) * k, c * k:(c + 1) * k] = True
+    cr, cc = np.nonzero(keep)
+    v00 = cr * nx + cc
+    v01, v10, v11 = v00 + 1, v00 + nx, v00 + nx + 1
+    faces = np.concatenate([np.stack([v00, v01, v11], 1), np.stack([v00, v11, v10], 1)]).astype(np.uint32)
+    cls = np.tile(terrain.cell_class[cr, cc], 2)
+    return verts, faces, cls
+
+
+def _face_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    a, b, c = (verts[faces[:, i]].astype(np.float64) for i in range(3))
+    n = np.cross(b - a, c - a)
+    return (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
+
+
+def assemble_triangles(terrain: Terrain, parts: list[ObjectPart]) -> Triangles:
+    """Terrain triangles first, then every object part's, with their attributes."""
+    verts, faces, cls = _terrain_triangles(terrain)
+    heights = [np.zeros(len(faces), np.float32)]
+    all_v, all_f, all_c = [verts], [faces], [cls]
+    offset = len(verts)
+    for p in parts:
+        v = p.vertices.reshape(-1, 3).astype(np.float32)
+        all_v.append(v)
+        all_f.append((p.faces + offset).astype(np.uint32))
+        all_c.append(np.full(len(p.faces), p.surface, np.uint8))
+        heights.append(np.repeat(p.height.astype(np.float32), p.faces_per_instance))
+        offset += len(v)
+    verts, faces = np.concatenate(all_v), np.concatenate(all_f)
+    normals = _face_normals(verts, faces)
+    slope = np.degrees(np.arccos(np.clip(np.abs(normals[:, 2]), 0, 1))).astype(np.float32)
+    return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals)
+
+
+class World:
+    """A built world; ``raycaster`` is the Open3D scene over all its triangles."""
+
+    def __init__(self, spec: WorldSpec) -> None:
+        self.spec = spec
+        seeds = np.random.SeedSequence(spec.seed).spawn(4)
+        self.trail: Trail = build_trail(spec.route, np.random.default_rng(seeds[0]))
+        self.biomes: list[Biome] = [load_biome(n) for n in self.trail.biome_names]
+        self.terrain: Terrain = build_terrain(self.trail, self.biomes, np.random.default_rng(seeds[1]),
+                                              spec.terrain)
+        self.parts: list[ObjectPart] = build_objects(np.random.default_rng(seeds[2]), self.terrain, self.biomes)
+        self.texture_seed = seeds[3]
+        self.triangles = assemble_triangles(self.terrain, self.parts)
+
+    @cached_property
+    def raycaster(self) -> o3d.t.geometry.RaycastingScene:
+        """Open3D ray-casting scene (Embree BVH) over every world triangle; built on first use."""
+        scene = o3d.t.geometry.RaycastingScene(nthreads=2)
+        scene.add_triangles(o3d.core.Tensor(self.triangles.vertices),
+                            o3d.core.Tensor(self.triangles.faces))
+        return scene
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cast rays (N,3)+(N,3) world; returns t_hit (N,) in units of |direction| (inf: none) and face id
+        (N,) int64 (-1: none)."""
+        rays = np.concatenate([origins, directions], 1).astype(np.float32)
+        out = self.raycaster.cast_rays(o3d.core.Tensor(rays), nthreads=2)
+        t = out["t_hit"].numpy()
+        pid = out["primitive_ids"].numpy().astype(np.int64)
+        pid[pid == o3d.t.geometry.RaycastingScene.INVALID_ID] = -1
+        return t, pid
+
+    def start_pose(self) -> tuple[np.ndarray, float]:
+        """Trail point and heading (rad) at route metre 0, where the drive begins."""
+        i = int(self.trail.index_at(0.0))
+        x, y = self.trail.xy[i]
+        return np.array([x, y, float(self.terrain.height_at(x, y))]), float(self.trail.heading[i])
+
+    @property
+    def surface_names(self) -> list[str]:
+        return [s.name.lower() for s in Surface]
