@@ -37,7 +37,7 @@ class AtvSpec:
     camera_fovy_deg: float = 50.0
     lidar_height_m: float = 2.05
     lidar_forward_m: float = 0.2
-    body_box_m: tuple[float, float, float] = (3.1, 1.6, 1.55)
+    body_box_m: tuple[float, float, float] = (2.9, 1.6, 1.1)
     """Length, width, height of the box that bounds the vehicle (self-hits of LiDAR and camera rays)."""
 
     @property

@@ -21,7 +21,7 @@ from sim.world.world import World
 EXTENT_M = 100.0
 """MuJoCo's model extent; znear, zfar and fog distances are given relative to it."""
 VISIBLE_GROUP, HIDDEN_GROUP = 0, 4
-TIMESTEP_S = 0.004
+TIMESTEP_S = 0.005
 
 
 def _base_xml(world: World, atv: AtvSpec, width: int, height: int) -> str:
@@ -70,7 +70,29 @@ class SceneIndex:
     """Per tile, the ids of its geoms (heightfield and object meshes)."""
 
 
+def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:
+    """Vertices, faces and texture coordinates of one terrain tile's render mesh.
+
+    Texture coordinates put the tile's edge vertices on the centres of the texture's edge texels, which
+    ``GroundPainter`` paints at the edge positions, so neighbouring tiles meet without a wrap-around seam.
+    """
+    t = world.terrain
+    k = t.tile_cells
+    rows, cols = np.mgrid[r * k:(r + 1) * k + 1, c * k:(c + 1) * k + 1]
+    x, y = t.vertex_xy(rows, cols)
+    verts = np.stack([x, y, t.height[rows, cols]], -1).reshape(-1, 3)
+    n = world.spec.texture_px
+    i, j = np.mgrid[0:k + 1, 0:k + 1]
+    u = (0.5 + j / k * (n - 1)) / n
+    v = (0.5 + (k - i) / k * (n - 1)) / n  # texture row 0 is the tile's +y edge
+    uv = np.stack([u, v], -1).reshape(-1, 2)
+    a = (np.arange(k)[:, None] * (k + 1) + np.arange(k)[None, :]).ravel()
+    faces = np.concatenate([np.stack([a, a + 1, a + k + 2], 1), np.stack([a, a + k + 2, a + k + 1], 1)])
+    return verts.ravel().tolist(), faces.ravel().tolist(), uv.ravel().tolist()
+
+
 def _add_tiles(spec: mujoco.MjSpec, world: World, painter: GroundPainter) -> list[list[str]]:
+    """Per tile: a collision heightfield (never drawn) and a textured render mesh of the same grid."""
     t = world.terrain
     k, half = t.tile_cells, t.tile_m / 2
     names = []
@@ -81,17 +103,19 @@ def _add_tiles(spec: mujoco.MjSpec, world: World, painter: GroundPainter) -> lis
         tag = f"{r}_{c}"
         spec.add_hfield(name=f"hf_{tag}", size=[half, half, span, 0.5], nrow=k + 1, ncol=k + 1,
                         userdata=((h - lo) / span).ravel().tolist())
+        x, y = t.origin + (np.array([c, r]) + 0.5) * t.tile_m
+        spec.worldbody.add_geom(name=f"hfield_{tag}", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"hf_{tag}",
+                                pos=[x, y, lo], contype=1, conaffinity=1, group=3, friction=[1.0, 0.02, 0.002])
         img = painter.paint(int(r), int(c))
         tex = spec.add_texture(name=f"tx_{tag}", type=mujoco.mjtTexture.mjTEXTURE_2D,
                                width=img.shape[1], height=img.shape[0], nchannel=3)
         tex.data = img.tobytes()
-        mat = spec.add_material(name=f"mt_{tag}", texrepeat=[1, 1], texuniform=False,
-                                specular=0.05, shininess=0.1)
+        mat = spec.add_material(name=f"mt_{tag}", specular=0.05, shininess=0.1)
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"tx_{tag}"
-        x, y = t.origin + (np.array([c, r]) + 0.5) * t.tile_m
-        spec.worldbody.add_geom(name=f"ground_{tag}", type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=f"hf_{tag}",
-                                material=f"mt_{tag}", pos=[x, y, lo], contype=1, conaffinity=1,
-                                friction=[1.0, 0.02, 0.002])
+        verts, faces, uv = _tile_mesh(world, int(r), int(c))
+        spec.add_mesh(name=f"ms_{tag}", uservert=verts, userface=faces, usertexcoord=uv)
+        spec.worldbody.add_geom(name=f"ground_{tag}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"ms_{tag}",
+                                material=f"mt_{tag}", contype=0, conaffinity=0)
         names.append([f"ground_{tag}"])
     return names
 

@@ -135,6 +135,7 @@ def build_trees(rng: np.random.Generator, terrain: Terrain, biomes: list[Biome])
         parts.append(_part("crown", Surface.TREE, tmpl, np.column_stack([rad, rad, sz]), yaw[mask],
                            _ground(terrain, xy[mask], base), terrain, _patch(rng, k), w.argmax(1)[mask],
                            jit))
+    parts[0].height = h.copy()  # a trunk belongs to a tree as tall as its crown's top
     return parts
 
 

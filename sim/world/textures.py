@@ -38,7 +38,7 @@ class GroundPainter:
         """Terrain fields resampled on an n x n texel grid of tile (row, col); rows run from +y to -y."""
         t = self.terrain
         cells = t.tile_cells
-        f = (np.arange(n, dtype=np.float32) + 0.5) / n * cells
+        f = np.arange(n, dtype=np.float32) / (n - 1) * cells  # edge texels sit on the tile's edges
         cc = col * cells + f
         rr = row * cells + (cells - f)  # texture row 0 is the tile's +y edge
         mx, my = np.meshgrid(cc, rr)
@@ -53,8 +53,8 @@ class GroundPainter:
     def _grain(self, row: int, col: int) -> tuple[np.ndarray, np.ndarray]:
         """Texel-scale grain at full texture resolution, continuous across tiles."""
         n = self.size
-        gi = (np.arange(n) + col * n) % GRAIN_PERIOD
-        gj = (np.arange(n) + (10_000 - row) * n) % GRAIN_PERIOD
+        gi = (np.arange(n) + col * (n - 1)) % GRAIN_PERIOD
+        gj = (np.arange(n) + (10_000 - row) * (n - 1)) % GRAIN_PERIOD
         return self.grain[np.ix_(gj, gi)], self.grain2[np.ix_((gj * 3) % GRAIN_PERIOD, (gi * 3) % GRAIN_PERIOD)]
 
     def paint(self, row: int, col: int) -> np.ndarray:

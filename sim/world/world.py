@@ -63,7 +63,12 @@ def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.nda
     v00 = cr * nx + cc
     v01, v10, v11 = v00 + 1, v00 + nx, v00 + nx + 1
     faces = np.concatenate([np.stack([v00, v01, v11], 1), np.stack([v00, v11, v10], 1)]).astype(np.uint32)
+    # a face is trail when its centroid lies within the trail's half-width (finer than whole cells)
+    dist, half = terrain.trail_dist.ravel(), terrain.trail_half.ravel()
+    centroid_d = dist[faces].mean(1)
     cls = np.tile(terrain.cell_class[cr, cc], 2)
+    cls[cls == Surface.TRAIL] = Surface.GRASS
+    cls[centroid_d < half[faces].mean(1)] = Surface.TRAIL
     return verts, faces, cls
 
 

@@ -1,0 +1,39 @@
+"""Shared small worlds for the tests: real worlds, built small so the suite stays fast."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
+import pytest  # noqa: E402
+import yaml  # noqa: E402
+
+from sim.world.biome import resolve_biome_path  # noqa: E402
+from sim.world.route import RouteSpec, Segment  # noqa: E402
+from sim.world.terrain import TerrainSpec  # noqa: E402
+from sim.world.world import World, WorldSpec  # noqa: E402
+
+SMALL_TERRAIN = TerrainSpec(corridor_m=70.0)
+
+
+@pytest.fixture(scope="session")
+def small_world() -> World:
+    """Forest then hill, 150 m each, narrow corridor."""
+    route = RouteSpec(segments=(Segment("forest", 150.0), Segment("hill", 150.0)))
+    return World(WorldSpec(route=route, terrain=SMALL_TERRAIN, texture_px=64, seed=3))
+
+
+@pytest.fixture(scope="session")
+def flat_world(tmp_path_factory) -> World:
+    """A dead-flat, empty biome: ground at one height, no objects, grass with no height to speak of."""
+    raw = yaml.safe_load(resolve_biome_path("forest").read_text())
+    raw["name"] = "flat"
+    raw["terrain"].update(roll_amplitude_m=1e-6, hill_amplitude_m=0.0, bumps_amplitude_m=0.0, banks_per_km=0.0)
+    raw["grass"].update(short_height_m=1e-4, tall_height_m=1e-4)
+    for kind in ("trees", "bushes", "rocks", "logs"):
+        raw[kind]["density_per_ha"] = 0.0
+    path = tmp_path_factory.mktemp("biomes") / "flat.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    route = RouteSpec(segments=(Segment(str(path), 120.0),))
+    return World(WorldSpec(route=route, terrain=TerrainSpec(corridor_m=150.0), texture_px=32, seed=1))

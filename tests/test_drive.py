@@ -1,0 +1,53 @@
+"""The ATV really drives the trail through MuJoCo physics, and drives are reproducible."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.drive import Drive, DriveSpec, FrameWithTruth
+from sim.sensors.lidar import LidarScan
+from sim.sensors.odometry import OdometrySample
+from sim.world.route import RouteSpec, Segment
+from sim.world.world import World, WorldSpec
+from tests.conftest import SMALL_TERRAIN
+
+
+def test_atv_covers_500_m_at_10_mps_on_the_trail():
+    route = RouteSpec(segments=(Segment("forest", 300.0), Segment("hill", 300.0)))
+    world = World(WorldSpec(route=route, terrain=SMALL_TERRAIN, texture_px=16, seed=5))
+    drive = Drive(world, DriveSpec(camera=None, lidar=None, truth=False))
+    start = drive.sim.chassis_pose()[:3, 3].copy()
+    path = [m.pose_base_in_world[:3, 3] for m in drive.run(80.0) if isinstance(m, OdometrySample)]
+    drive.close()
+    assert drive.route_position_m >= 500.0
+    assert drive.route_position_m / drive.sim.time >= 10.0
+    assert drive.max_cross_track_m < 1.5
+    assert not drive.sim.is_rolled()
+    travelled = np.sum(np.linalg.norm(np.diff(np.array([start] + path), axis=0), axis=1))
+    assert travelled >= 500.0  # the chassis moved by physics, every step of the way
+    speeds = np.linalg.norm(np.diff(np.array(path)[:, :2], axis=0), axis=1) / 0.01
+    assert speeds.max() < 20.0  # no teleporting
+
+
+def _drive_outputs(world: World, seconds: float):
+    drive = Drive(world, DriveSpec(camera_hz=2.0, seed=11))
+    frames, scans = [], []
+    for m in drive.run(seconds):
+        if isinstance(m, FrameWithTruth):
+            frames.append(m)
+        elif isinstance(m, LidarScan):
+            scans.append(m)
+    drive.close()
+    return frames, scans
+
+
+def test_same_seed_gives_identical_images_and_scans(small_world):
+    f1, s1 = _drive_outputs(small_world, 1.0)
+    f2, s2 = _drive_outputs(small_world, 1.0)
+    assert len(f1) == len(f2) == 2 and len(s1) == len(s2) == 10
+    for a, b in zip(f1, f2, strict=True):
+        assert np.array_equal(a.frame.image, b.frame.image)
+        assert np.array_equal(a.truth.cost, b.truth.cost, equal_nan=True)
+    for a, b in zip(s1, s2, strict=True):
+        assert np.array_equal(a.points_lidar, b.points_lidar)
+    assert f1[0].frame.image.std() > 10  # a real picture, not a blank one
