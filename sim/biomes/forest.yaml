@@ -18,8 +18,8 @@ grass:
   dirt_color: [0.26, 0.22, 0.12]
   tall_fraction: 0.35
   patch_wavelength_m: 25.0
-  short_height_m: 0.15
-  tall_height_m: 0.7
+  short_height_m: 0.3
+  tall_height_m: 0.8
 trees:
   density_per_ha: 140.0
   height_m: [6.0, 16.0]

@@ -18,8 +18,8 @@ grass:
   dirt_color: [0.55, 0.46, 0.32]
   tall_fraction: 0.30
   patch_wavelength_m: 35.0
-  short_height_m: 0.12
-  tall_height_m: 0.6
+  short_height_m: 0.25
+  tall_height_m: 0.7
 trees:
   density_per_ha: 6.0
   height_m: [5.0, 11.0]

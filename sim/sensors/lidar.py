@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
 
 from sim.sensors import vlp32c
 from sim.world.classes import Surface
@@ -80,91 +79,78 @@ class Lidar:
     def __init__(self, world: World, spec: LidarSpec = LidarSpec(), box: tuple | None = None) -> None:
         self.world, self.spec = world, spec
         self.n_cycles = vlp32c.cycles_per_sweep(spec.rpm)
-        cyc = np.arange(self.n_cycles)
         laser = np.arange(vlp32c.N_LASERS)
         self.ring = np.tile(laser, self.n_cycles).astype(np.uint8)
-        self.cycle = np.repeat(cyc, vlp32c.N_LASERS)
-        self.offset_s = (self.cycle * vlp32c.CYCLE_S + vlp32c.firing_offset_s(self.ring)).astype(np.float64)
+        self.cycle = np.repeat(np.arange(self.n_cycles), vlp32c.N_LASERS)
+        self.offset_s = self.cycle * vlp32c.CYCLE_S + vlp32c.firing_offset_s(self.ring)
         rate = 360.0 * spec.rpm / 60.0
         az = np.radians(spec.start_azimuth_deg + rate * self.offset_s + vlp32c.AZIMUTH_OFFSET_DEG[self.ring])
         el = np.radians(vlp32c.ELEVATION_DEG[self.ring])
         self.dirs_local = np.stack([np.cos(el) * np.cos(az), -np.cos(el) * np.sin(az), np.sin(el)], 1)
-        self.box = box
-        """Optional (T_lidar_box 4x4, half sizes 3): the vehicle's own body, which the lower beams hit."""
+        self._dirs_by_cycle = self.dirs_local.reshape(self.n_cycles, vlp32c.N_LASERS, 3).astype(np.float32)
+        # The body box is fixed in the sensor frame, so each beam's distance to it is a constant.
+        self.box_range = (np.full(self.n_rays, np.inf) if box is None
+                          else ray_box_distance(np.linalg.inv(box[0]), box[1], self.dirs_local))
 
     @property
     def n_rays(self) -> int:
         return len(self.ring)
 
     def _trajectory(self, times: np.ndarray, poses: np.ndarray, t_start: float) -> tuple[np.ndarray, np.ndarray]:
-        """Sensor position (C,3) and rotation (C,3,3) at each firing cycle, interpolated from samples."""
-        tc = t_start + np.arange(self.n_cycles) * vlp32c.CYCLE_S
-        tc = np.clip(tc, times[0], times[-1])
-        pos = np.stack([np.interp(tc, times, poses[:, i, 3]) for i in range(3)], 1)
+        """Sensor position (C,3) and rotation (C,3,3) at each firing cycle, interpolated between samples.
+
+        Rotations are blended linearly between neighbouring physics steps (5 ms, well under a degree
+        apart), where the error of not re-orthonormalising is below 1e-5.
+        """
+        tc = np.clip(t_start + np.arange(self.n_cycles) * vlp32c.CYCLE_S, times[0], times[-1])
         if len(times) == 1:
-            return pos, np.repeat(poses[:1, :3, :3], self.n_cycles, 0)
-        rot = Slerp(times, Rotation.from_matrix(poses[:, :3, :3]))(tc).as_matrix()
+            return np.repeat(poses[:1, :3, 3], self.n_cycles, 0), np.repeat(poses[:1, :3, :3], self.n_cycles, 0)
+        k = np.clip(np.searchsorted(times, tc, side="right") - 1, 0, len(times) - 2)
+        a = ((tc - times[k]) / (times[k + 1] - times[k]))[:, None]
+        pos = poses[k, :3, 3] * (1 - a) + poses[k + 1, :3, 3] * a
+        rot = poses[k, :3, :3] * (1 - a[:, :, None]) + poses[k + 1, :3, :3] * a[:, :, None]
         return pos, rot
 
     def scan(self, times: np.ndarray, poses: np.ndarray, t_start: float, rng: np.random.Generator) -> LidarScan:
         """Cast the sweep that starts at ``t_start`` given sensor poses T_world_lidar (K,4,4) at ``times``."""
         pos, rot = self._trajectory(np.asarray(times, float), np.asarray(poses, float), t_start)
-        origins = pos[self.cycle]
-        dirs = np.einsum("nij,nj->ni", rot[self.cycle], self.dirs_local)
-        t_hit, face = self.world.cast(origins, dirs)
-        surface = np.where(face >= 0, self.world.triangles.surface[np.maximum(face, 0)], Surface.SKY)
-        rng_true = np.where(face >= 0, t_hit, np.inf).astype(np.float64)
-        rng_true, surface = self._self_hits(rng_true, surface)
-        r = self._penetrate(rng_true, surface, face, dirs, origins, rng)
-        keep = np.isfinite(r) & (r <= self.spec.max_range_m) & (r >= self.spec.min_range_m)
-        keep &= rng.random(len(r)) < self._return_probability(r, face, dirs, surface)
+        dirs = np.matmul(self._dirs_by_cycle, rot.transpose(0, 2, 1).astype(np.float32)).reshape(-1, 3)
+        origins = np.repeat(pos.astype(np.float32), vlp32c.N_LASERS, 0)
+        t_hit, face, normal = self.world.cast(origins, dirs, normals=True)
+        r = np.minimum(np.where(face >= 0, t_hit, np.inf), self.box_range)
+        idx = np.nonzero(np.isfinite(r) & (r <= self.spec.max_range_m + 1.0))[0]
+        r, face = r[idx].astype(np.float64), face[idx]
+        own = self.box_range[idx] <= r
+        surface = np.where(own, Surface.VEHICLE, self.world.triangles.surface[face]).astype(np.uint8)
+        cos_inc = np.abs(np.einsum("ij,ij->i", dirs[idx], normal[idx]))
+        r = self._penetrate(r, surface, face, cos_inc, rng)
+        keep = (r <= self.spec.max_range_m) & (r >= self.spec.min_range_m)
+        keep &= rng.random(len(r)) < self._return_probability(r, cos_inc, surface)
+        idx, r, surface = idx[keep], r[keep], surface[keep]
         r = r + rng.normal(0.0, self.spec.range_noise_m, len(r))
         r = np.round(r / self.spec.range_resolution_m) * self.spec.range_resolution_m
-        pts = (self.dirs_local[keep] * r[keep, None]).astype(np.float32)
-        return LidarScan(t_start, t_start + self.spec.sweep_s, pts, self.ring[keep],
-                         self.offset_s[keep].astype(np.float32), _pose(pos[0], rot[0]), _pose(pos[-1], rot[-1]),
-                         surface[keep].astype(np.uint8), self.cycle[keep].astype(np.int32))
+        pts = (self.dirs_local[idx] * r[:, None]).astype(np.float32)
+        return LidarScan(t_start, t_start + self.spec.sweep_s, pts, self.ring[idx],
+                         self.offset_s[idx].astype(np.float32), _pose(pos[0], rot[0]), _pose(pos[-1], rot[-1]),
+                         surface, self.cycle[idx].astype(np.int32))
 
-    def _self_hits(self, r: np.ndarray, surface: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rays that meet the vehicle's own body box (fixed in the sensor frame) stop there."""
-        if self.box is None:
-            return r, surface
-        T, half = self.box
-        t_box = ray_box_distance(np.linalg.inv(T), half, self.dirs_local)
-        closer = t_box < r
-        return np.where(closer, t_box, r), np.where(closer, Surface.VEHICLE, surface)
-
-    def _penetrate(self, r, surface, face, dirs, origins, rng) -> np.ndarray:
-        """Returns from grass come from a random height within the blades, so they land short of the ground."""
-        grass = (surface == Surface.GRASS) | (surface == Surface.TALL_GRASS)
-        if not grass.any():
+    def _penetrate(self, r, surface, face, cos_inc, rng) -> np.ndarray:
+        """Returns from grass come from a random height within the blades, so they land short of the ground
+        by that height over the sine of the grazing angle."""
+        grass = np.nonzero((surface == Surface.GRASS) | (surface == Surface.TALL_GRASS))[0]
+        if len(grass) == 0:
             return r
-        hit = origins[grass] + dirs[grass] * r[grass, None]
-        blade = _blade_height(self.world, hit, surface[grass])
-        normal = self.world.triangles.normals[face[grass]]
-        sin_graze = np.maximum(np.abs(np.einsum("ij,ij->i", dirs[grass], normal)), 0.05)
+        blade = self.world.triangles.blade_height[face[grass]]
         out = r.copy()
-        out[grass] = r[grass] - rng.random(grass.sum()) * blade / sin_graze
+        out[grass] -= rng.random(len(grass)) * blade / np.maximum(cos_inc[grass], 0.05)
         return out
 
-    def _return_probability(self, r, face, dirs, surface) -> np.ndarray:
+    def _return_probability(self, r, cos_inc, surface) -> np.ndarray:
         """Falls with range (half at ``half_range_m``) and with grazing incidence; vegetation scatters."""
-        normal = self.world.triangles.normals[np.maximum(face, 0)]
-        cos_inc = np.abs(np.einsum("ij,ij->i", dirs, normal))
-        veg = np.isin(surface, (Surface.GRASS, Surface.TALL_GRASS, Surface.BUSH, Surface.TREE))
-        cos_inc = np.where(veg | (surface == Surface.VEHICLE), np.maximum(cos_inc, 0.5), cos_inc)
-        p_range = 1.0 / (1.0 + (np.nan_to_num(r, posinf=1e6) / self.spec.half_range_m) ** 4)
+        diffuse = ((surface >= Surface.GRASS) & (surface <= Surface.TREE)) | (surface == Surface.VEHICLE)
+        cos_inc = np.where(diffuse, np.maximum(cos_inc, 0.5), cos_inc)
+        p_range = 1.0 / (1.0 + (r / self.spec.half_range_m) ** 4)
         return p_range * (1.0 - np.exp(-cos_inc / self.spec.grazing_scale))
-
-
-def _blade_height(world: World, xyz: np.ndarray, surface: np.ndarray) -> np.ndarray:
-    """Blend of the biomes' short / tall grass heights (metres) at the hit points."""
-    t = world.terrain
-    h = np.zeros(len(xyz))
-    for i, b in enumerate(world.biomes):
-        w = t.sample(t.biome_w[..., i], xyz[:, 0], xyz[:, 1])
-        h += w * np.where(surface == Surface.TALL_GRASS, b.grass.tall_height_m, b.grass.short_height_m)
-    return h
 
 
 def ray_box_distance(T_box_from_frame: np.ndarray, half: np.ndarray, dirs: np.ndarray,

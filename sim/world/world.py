@@ -47,6 +47,8 @@ class Triangles:
     """(F,) float32 angle of the face normal from vertical."""
     normals: np.ndarray
     """(F, 3) float32 unit normals."""
+    blade_height: np.ndarray
+    """(F,) float32 height of the grass blades on a grass face (metres; 0 elsewhere), for LiDAR penetration."""
 
 
 def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -78,9 +80,19 @@ def _face_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
 
 
-def assemble_triangles(terrain: Terrain, parts: list[ObjectPart]) -> Triangles:
+def _blade_heights(terrain: Terrain, biomes: list[Biome], faces: np.ndarray, cls: np.ndarray) -> np.ndarray:
+    """Per terrain face: the biome-blended short or tall grass height (m) on grass faces, else 0."""
+    w = terrain.biome_w.reshape(-1, len(biomes))[faces[:, 0]]
+    short = w @ np.array([b.grass.short_height_m for b in biomes], np.float32)
+    tall = w @ np.array([b.grass.tall_height_m for b in biomes], np.float32)
+    h = np.where(cls == Surface.TALL_GRASS, tall, np.where(cls == Surface.GRASS, short, 0.0))
+    return h.astype(np.float32)
+
+
+def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[Biome]) -> Triangles:
     """Terrain triangles first, then every object part's, with their attributes."""
     verts, faces, cls = _terrain_triangles(terrain)
+    blades = _blade_heights(terrain, biomes, faces, cls)
     heights = [np.zeros(len(faces), np.float32)]
     all_v, all_f, all_c = [verts], [faces], [cls]
     offset = len(verts)
@@ -94,7 +106,8 @@ def assemble_triangles(terrain: Terrain, parts: list[ObjectPart]) -> Triangles:
     verts, faces = np.concatenate(all_v), np.concatenate(all_f)
     normals = _face_normals(verts, faces)
     slope = np.degrees(np.arccos(np.clip(np.abs(normals[:, 2]), 0, 1))).astype(np.float32)
-    return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals)
+    blades = np.concatenate([blades, np.zeros(len(faces) - len(blades), np.float32)])
+    return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals, blades)
 
 
 class World:
@@ -109,7 +122,7 @@ class World:
                                               spec.terrain)
         self.parts: list[ObjectPart] = build_objects(np.random.default_rng(seeds[2]), self.terrain, self.biomes)
         self.texture_seed = seeds[3]
-        self.triangles = assemble_triangles(self.terrain, self.parts)
+        self.triangles = assemble_triangles(self.terrain, self.parts, self.biomes)
 
     @cached_property
     def raycaster(self) -> o3d.t.geometry.RaycastingScene:
@@ -119,14 +132,16 @@ class World:
                             o3d.core.Tensor(self.triangles.faces))
         return scene
 
-    def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Cast rays (N,3)+(N,3) world; returns t_hit (N,) in units of |direction| (inf: none) and face id
-        (N,) int64 (-1: none)."""
+    def cast(self, origins: np.ndarray, directions: np.ndarray, normals: bool = False) -> tuple[np.ndarray, ...]:
+        """Cast rays (N,3)+(N,3) world; returns t_hit (N,) in units of |direction| (inf: none), face id
+        (N,) int64 (-1: none) and, when asked, the hit faces' unit normals (N,3)."""
         rays = np.concatenate([origins, directions], 1).astype(np.float32)
         out = self.raycaster.cast_rays(o3d.core.Tensor(rays), nthreads=2)
         t = out["t_hit"].numpy()
         pid = out["primitive_ids"].numpy().astype(np.int64)
         pid[pid == o3d.t.geometry.RaycastingScene.INVALID_ID] = -1
+        if normals:
+            return t, pid, out["primitive_normals"].numpy()
         return t, pid
 
     def start_pose(self) -> tuple[np.ndarray, float]:

@@ -1,0 +1,62 @@
+"""Ground truth: Open3D camera rays against MuJoCo's own depth render, and the class rules."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from sim.sensors.camera import Camera, CameraSpec, intrinsics
+from sim.simulator import Simulator
+from sim.truth import classes_from_cost, cost_from_attributes, frame_truth
+from sim.world.classes import Surface, Traversability
+
+
+def test_truth_range_agrees_with_mujoco_depth(small_world):
+    sim = Simulator(small_world, render_width=1024, render_height=768)
+    for _ in range(100):
+        sim.step()
+    cam = Camera(sim, CameraSpec())
+    cam.cull(sim.camera_pose())
+    spec = cam.spec
+    renderer = mujoco.Renderer(sim.model, spec.native_height, spec.native_width)
+    renderer.enable_depth_rendering()
+    renderer.update_scene(sim.data, camera=sim.camera_id, scene_option=cam.option)
+    depth_mj = renderer.render()
+    renderer.close()
+    cam.close()
+    K = intrinsics(float(sim.model.cam_fovy[sim.camera_id]), spec.native_width, spec.native_height,
+                   spec.native_width, spec.native_height)
+    truth = frame_truth(small_world, K, sim.camera_pose(), spec.native_width, spec.native_height,
+                        sim.body_box())
+    valid = np.isfinite(truth.depth_m) & (depth_mj < 0.95 * 1200) & (truth.depth_m < 150)
+    assert valid.mean() > 0.3
+    rel = np.abs(depth_mj[valid] - truth.depth_m[valid]) / truth.depth_m[valid]
+    assert np.median(rel) < 0.01
+    sky_truth = truth.surface == Surface.SKY
+    assert (depth_mj[sky_truth] > 0.95 * 1200).mean() > 0.95  # where truth sees sky, MuJoCo sees nothing
+
+
+def test_cost_rules():
+    s = np.array([Surface.TRAIL, Surface.TRAIL, Surface.GRASS, Surface.TALL_GRASS, Surface.BUSH,
+                  Surface.BUSH, Surface.ROCK, Surface.TREE, Surface.GRASS, Surface.SKY])
+    h = np.array([0, 0, 0, 0, 0.5, 1.2, 1.0, 8.0, 0, 0], float)
+    slope = np.array([3, 20, 5, 5, 0, 0, 0, 0, 40, 0], float)
+    cost = cost_from_attributes(s, h, slope)
+    cls = classes_from_cost(cost)
+    L, M, H, I = Traversability.LOW, Traversability.MEDIUM, Traversability.HIGH, Traversability.IGNORE
+    assert list(cls) == [L, M, M, M, M, H, H, H, H, I]
+    assert cost[0] < 1.0 and 4 <= cost[2] <= 6 and cost[5] == 10
+
+
+def test_truth_frame_shows_trail_grass_and_trees(small_world):
+    sim = Simulator(small_world)
+    cam = Camera(sim)
+    frame = cam.render()
+    cam.close()
+    truth = frame_truth(small_world, frame.K, frame.pose_camera_in_world, 512, 384, sim.body_box())
+    top = truth.traversability[:192]
+    for c in (Traversability.LOW, Traversability.MEDIUM, Traversability.HIGH):
+        assert (top == c).mean() > 0.01, c
+    # the trail is straight ahead at the start: the bottom-centre pixel is trail, low cost
+    assert truth.surface[-1, 256] == Surface.TRAIL
+    assert truth.traversability[-1, 256] == Traversability.LOW
