@@ -106,7 +106,6 @@ class Drive:
         self._sweep_T.append(self.sim.lidar_pose())
         if self.step_index % self.steps_per_sweep != 0:
             return []
-        t_start = self._sweep_t[0] - self.sim.dt if len(self._sweep_t) > 1 else self.sim.time
         times, poses = np.array(self._sweep_t), np.array(self._sweep_T)
         if self._prev_end is not None:
             times, poses = np.concatenate([[self._prev_end[0]], times]), np.concatenate([[self._prev_end[1]], poses])

@@ -18,7 +18,7 @@ from sim.vehicle.atv import (
     AtvSpec,
     ackermann,
 )
-from sim.world.mjscene import SceneIndex, build_model
+from sim.world.mjscene import build_model
 from sim.world.world import World
 
 MJ_TO_CV = np.diag([1.0, -1.0, -1.0])

@@ -43,8 +43,8 @@ def test_cost_rules():
     slope = np.array([3, 20, 5, 5, 0, 0, 0, 0, 40, 0], float)
     cost = cost_from_attributes(s, h, slope)
     cls = classes_from_cost(cost)
-    L, M, H, I = Traversability.LOW, Traversability.MEDIUM, Traversability.HIGH, Traversability.IGNORE
-    assert list(cls) == [L, M, M, M, M, H, H, H, H, I]
+    L, M, H, X = Traversability.LOW, Traversability.MEDIUM, Traversability.HIGH, Traversability.IGNORE
+    assert list(cls) == [L, M, M, M, M, H, H, H, H, X]
     assert cost[0] < 1.0 and 4 <= cost[2] <= 6 and cost[5] == 10
 
 
