@@ -87,7 +87,9 @@ def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, w
     t, face = world.cast(np.broadcast_to(o, dirs.shape), dirs)
     tri = world.triangles
     f = np.maximum(face, 0)
-    surface = np.where(face >= 0, tri.surface[f], Surface.SKY).astype(np.uint8)
+    surface = np.full(len(face), Surface.SKY, np.uint8)
+    hit = face >= 0
+    surface[hit] = world.hit_surface(face[hit], o + dirs[hit] * t[hit, None])
     depth = np.where(face >= 0, t, np.inf).astype(np.float32)
     if body_box is not None:
         T_box, half = body_box

@@ -121,7 +121,8 @@ class Lidar:
         idx = np.nonzero(np.isfinite(r) & (r <= self.spec.max_range_m + 1.0))[0]
         r, face = r[idx].astype(np.float64), face[idx]
         own = self.box_range[idx] <= r
-        surface = np.where(own, Surface.VEHICLE, self.world.triangles.surface[face]).astype(np.uint8)
+        points = origins[idx] + dirs[idx] * r[:, None].astype(np.float32)
+        surface = np.where(own, Surface.VEHICLE, self.world.hit_surface(face, points)).astype(np.uint8)
         cos_inc = np.abs(np.einsum("ij,ij->i", dirs[idx], normal[idx]))
         r = self._penetrate(r, surface, face, cos_inc, rng)
         keep = (r <= self.spec.max_range_m) & (r >= self.spec.min_range_m)
@@ -140,7 +141,9 @@ class Lidar:
         grass = np.nonzero((surface == Surface.GRASS) | (surface == Surface.TALL_GRASS))[0]
         if len(grass) == 0:
             return r
-        blade = self.world.triangles.blade_height[face[grass]]
+        tri = self.world.triangles
+        tall = surface[grass] == Surface.TALL_GRASS
+        blade = np.where(tall, tri.blade_tall[face[grass]], tri.blade_short[face[grass]])
         out = r.copy()
         out[grass] -= rng.random(len(grass)) * blade / np.maximum(cos_inc[grass], 0.05)
         return out

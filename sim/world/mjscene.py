@@ -8,6 +8,7 @@ camera visible.
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 
 import mujoco
@@ -70,6 +71,12 @@ class SceneIndex:
     """Per tile, the ids of its geoms (heightfield and object meshes)."""
 
 
+RENDER_STRIDE = 2
+"""The render mesh takes every RENDER_STRIDE-th terrain vertex (1 m): drawing and MuJoCo's mesh BVH cost
+follow triangles, the texture carries the detail, and the surface stays within centimetres of the 0.5 m
+grid that collision and ray casting use."""
+
+
 def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:
     """Vertices, faces and texture coordinates of one terrain tile's render mesh.
 
@@ -77,8 +84,9 @@ def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:
     ``GroundPainter`` paints at the edge positions, so neighbouring tiles meet without a wrap-around seam.
     """
     t = world.terrain
-    k = t.tile_cells
-    rows, cols = np.mgrid[r * k:(r + 1) * k + 1, c * k:(c + 1) * k + 1]
+    cells = t.tile_cells
+    rows, cols = np.mgrid[r * cells:(r + 1) * cells + 1:RENDER_STRIDE, c * cells:(c + 1) * cells + 1:RENDER_STRIDE]
+    k = rows.shape[0] - 1
     x, y = t.vertex_xy(rows, cols)
     verts = np.stack([x, y, t.height[rows, cols]], -1).reshape(-1, 3)
     n = world.spec.texture_px
@@ -88,7 +96,7 @@ def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:
     uv = np.stack([u, v], -1).reshape(-1, 2)
     a = (np.arange(k)[:, None] * (k + 1) + np.arange(k)[None, :]).ravel()
     faces = np.concatenate([np.stack([a, a + 1, a + k + 2], 1), np.stack([a, a + k + 2, a + k + 1], 1)])
-    return verts.ravel().tolist(), faces.ravel().tolist(), uv.ravel().tolist()
+    return verts.ravel(), faces.ravel().astype(np.int32), uv.ravel()
 
 
 def _add_tiles(spec: mujoco.MjSpec, world: World, painter: GroundPainter) -> list[list[str]]:
@@ -162,6 +170,14 @@ def _add_objects(spec: mujoco.MjSpec, world: World, parts: list[ObjectPart], til
                 tile_names[tile_index[(r, c)]].append(name)
 
 
+def _release_freed_memory() -> None:
+    """Hand the compiler's freed scratch memory back to the OS (glibc keeps it otherwise)."""
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except OSError:
+        pass
+
+
 def build_model(world: World, atv: AtvSpec, width: int = 1024, height: int = 768) -> tuple[mujoco.MjModel,
                                                                                            SceneIndex]:
     """Compile the MuJoCo model of world + vehicle; offscreen buffers sized for ``width`` x ``height``."""
@@ -171,6 +187,8 @@ def build_model(world: World, atv: AtvSpec, width: int = 1024, height: int = 768
     names = _add_tiles(spec, world, painter)
     _add_objects(spec, world, world.parts, names, rng)
     model = spec.compile()
+    del spec, painter
+    _release_freed_memory()
     ids = [np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in tile]) for tile in names]
     t = world.terrain
     centres = t.origin + (t.tiles[:, ::-1] + 0.5) * t.tile_m

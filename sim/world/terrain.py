@@ -48,6 +48,7 @@ class Terrain:
     trail_s: np.ndarray
     biome_w: np.ndarray
     tall_mask: np.ndarray
+    """1.0 where tall grass grows, else 0.0 (float32 so it can be sampled bilinearly)."""
     trail_lat: np.ndarray
     """Signed lateral offset (m, + left of the direction of travel) from the trail centreline."""
     trail_half: np.ndarray
@@ -85,6 +86,15 @@ class Terrain:
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear terrain height (metres) at world points."""
         return self.sample(self.height, x, y)
+
+    def ground_surface(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Surface class (trail, grass, tall grass) of ground points, from the continuous trail-distance and
+        grass fields: the same edges the ground textures are painted with, finer than the 0.5 m cells."""
+        x, y = np.asarray(x), np.asarray(y)
+        cls = np.full(x.shape, Surface.GRASS, np.uint8)
+        cls[self.sample(self.tall_mask, x, y) > 0.5] = Surface.TALL_GRASS
+        cls[self.sample(self.trail_dist, x, y) < self.sample(self.trail_half, x, y)] = Surface.TRAIL
+        return cls
 
     def sample(self, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear sample of a vertex-grid field (height, trail distance, ...) at world points."""
@@ -188,6 +198,7 @@ def build_terrain(
     height = _grade_trail(trail, height, dist, idx, x, y, spec)
     tall = _tall_grass_mask(rng, x, y, w, biomes)
     cell_class = _classify_cells(trail, dist, idx, tall)
+    tall = tall.astype(np.float32)
     return Terrain(lo, spec.cell_m, spec.tile_cells, height.astype(np.float64), cell_class,
                    dist.astype(np.float32), trail.s[idx].astype(np.float32), w.astype(np.float32),
                    tall, lat.astype(np.float32), (trail.width[idx] / 2).astype(np.float32), tiles)

@@ -23,7 +23,7 @@ class GroundPainter:
     def __init__(self, terrain: Terrain, biomes: list[Biome], rng: np.random.Generator, size: int) -> None:
         self.terrain, self.biomes, self.size = terrain, biomes, size
         self.grids = {"dist": terrain.trail_dist, "half": terrain.trail_half, "lat": terrain.trail_lat,
-                      "tall": terrain.tall_mask.astype(np.float32)}
+                      "tall": terrain.tall_mask}
         self.grids.update({f"w{i}": np.ascontiguousarray(terrain.biome_w[..., i]) for i in range(len(biomes))})
         self.grain = tileable_detail(rng, GRAIN_PERIOD)
         self.grain2 = tileable_detail(rng, GRAIN_PERIOD, octaves=3)

@@ -47,8 +47,12 @@ class Triangles:
     """(F,) float32 angle of the face normal from vertical."""
     normals: np.ndarray
     """(F, 3) float32 unit normals."""
-    blade_height: np.ndarray
-    """(F,) float32 height of the grass blades on a grass face (metres; 0 elsewhere), for LiDAR penetration."""
+    blade_short: np.ndarray
+    """(F,) float32 biome-blended short-grass blade height of each terrain face (metres; 0 for objects)."""
+    blade_tall: np.ndarray
+    """(F,) float32 the same for tall grass."""
+    n_terrain: int
+    """Faces [0, n_terrain) are terrain; the rest are objects."""
 
 
 def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -80,19 +84,19 @@ def _face_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
 
 
-def _blade_heights(terrain: Terrain, biomes: list[Biome], faces: np.ndarray, cls: np.ndarray) -> np.ndarray:
-    """Per terrain face: the biome-blended short or tall grass height (m) on grass faces, else 0."""
+def _blade_heights(terrain: Terrain, biomes: list[Biome], faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per terrain face: the biome-blended short and tall grass blade heights (m)."""
     w = terrain.biome_w.reshape(-1, len(biomes))[faces[:, 0]]
     short = w @ np.array([b.grass.short_height_m for b in biomes], np.float32)
     tall = w @ np.array([b.grass.tall_height_m for b in biomes], np.float32)
-    h = np.where(cls == Surface.TALL_GRASS, tall, np.where(cls == Surface.GRASS, short, 0.0))
-    return h.astype(np.float32)
+    return short.astype(np.float32), tall.astype(np.float32)
 
 
 def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[Biome]) -> Triangles:
     """Terrain triangles first, then every object part's, with their attributes."""
     verts, faces, cls = _terrain_triangles(terrain)
-    blades = _blade_heights(terrain, biomes, faces, cls)
+    short, tall = _blade_heights(terrain, biomes, faces)
+    n_terrain = len(faces)
     heights = [np.zeros(len(faces), np.float32)]
     all_v, all_f, all_c = [verts], [faces], [cls]
     offset = len(verts)
@@ -106,8 +110,9 @@ def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[B
     verts, faces = np.concatenate(all_v), np.concatenate(all_f)
     normals = _face_normals(verts, faces)
     slope = np.degrees(np.arccos(np.clip(np.abs(normals[:, 2]), 0, 1))).astype(np.float32)
-    blades = np.concatenate([blades, np.zeros(len(faces) - len(blades), np.float32)])
-    return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals, blades)
+    pad = np.zeros(len(faces) - n_terrain, np.float32)
+    return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals,
+                     np.concatenate([short, pad]), np.concatenate([tall, pad]), n_terrain)
 
 
 class World:
@@ -143,6 +148,14 @@ class World:
         if normals:
             return t, pid, out["primitive_normals"].numpy()
         return t, pid
+
+    def hit_surface(self, face: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Surface class of ray hits (face ids >= 0, world points (N,3)): objects by their face, ground by
+        ``Terrain.ground_surface`` at the hit point."""
+        surface = self.triangles.surface[face].copy()
+        ground = face < self.triangles.n_terrain
+        surface[ground] = self.terrain.ground_surface(points[ground, 0], points[ground, 1])
+        return surface
 
     def start_pose(self) -> tuple[np.ndarray, float]:
         """Trail point and heading (rad) at route metre 0, where the drive begins."""
