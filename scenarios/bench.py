@@ -56,6 +56,16 @@ def _mujoco_sweep_ms(drive: Drive) -> float:
     return (time.perf_counter() - t0) * 1e3
 
 
+def _physics_rtf(drive: Drive, sim_s: float) -> float:
+    """Simulated seconds per wall second of physics and autopilot alone (no sensors)."""
+    steps = int(sim_s / drive.sim.dt)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        drive._control()
+        drive.sim.step()
+    return steps * drive.sim.dt / (time.perf_counter() - t0)
+
+
 def bench_sim(quick: bool = False) -> dict:
     """All figures of ``bench sim``; ``quick`` uses a 300 m route and fewer repeats."""
     route = RouteSpec(segments=(Segment("forest", 150.0), Segment("hill", 150.0))) if quick else RouteSpec()
@@ -84,12 +94,7 @@ def bench_sim(quick: bool = False) -> dict:
     direct.close()
     truth_ms, _ = _timed(lambda: frame_truth(world, frame.K, frame.pose_camera_in_world, 512, 384,
                                              drive.sim.body_box()), reps)
-    physics = Drive(world, DriveSpec(camera=None, lidar=None, truth=False))
-    sim_s = 5.0 if quick else 30.0
-    t0 = time.perf_counter()
-    for _ in physics.run(sim_s):
-        pass
-    rtf = physics.sim.time / (time.perf_counter() - t0)
+    rtf = _physics_rtf(drive, 5.0 if quick else 30.0)
     drive.close()
     return {
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),

@@ -22,6 +22,7 @@ Classes are cut from the cost as low < 2.5 <= medium < 7.5 <= high, so cost and 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -48,9 +49,20 @@ class FrameTruth:
 def pixel_rays(K: np.ndarray, width: int, height: int, rows: int | None = None) -> np.ndarray:
     """Camera-frame ray directions (rows*W, 3) through pixel centres, with z = 1 (so t_hit is z-depth)."""
     rows = height if rows is None else rows
+    return _pixel_rays(tuple(np.asarray(K, float).ravel()), width, rows).copy()
+
+
+@lru_cache(maxsize=8)
+def _pixel_rays(K: tuple, width: int, rows: int) -> np.ndarray:
     u, v = np.meshgrid(np.arange(width) + 0.5, np.arange(rows) + 0.5)
     pix = np.stack([u.ravel(), v.ravel(), np.ones(u.size)], 1)
-    return pix @ np.linalg.inv(K).T
+    return pix @ np.linalg.inv(np.array(K).reshape(3, 3)).T
+
+
+@lru_cache(maxsize=8)
+def _ray_norms(K: tuple, width: int, rows: int) -> np.ndarray:
+    """Length of each pixel's z=1 ray: range = z-depth * norm."""
+    return np.linalg.norm(_pixel_rays(K, width, rows), axis=1).astype(np.float32)
 
 
 def cost_from_attributes(surface: np.ndarray, height: np.ndarray, slope: np.ndarray) -> np.ndarray:
@@ -89,7 +101,7 @@ def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, w
     f = np.maximum(face, 0)
     surface = np.full(len(face), Surface.SKY, np.uint8)
     hit = face >= 0
-    surface[hit] = world.hit_surface(face[hit], o + dirs[hit] * t[hit, None])
+    surface[hit] = world.hit_surface(face[hit], o, dirs[hit], t[hit])
     depth = np.where(face >= 0, t, np.inf).astype(np.float32)
     if body_box is not None:
         T_box, half = body_box
@@ -99,7 +111,7 @@ def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, w
         surface[mine], depth[mine] = Surface.VEHICLE, t_box[mine]
     cost = cost_from_attributes(surface, tri.object_height[f], tri.slope_deg[f])
     cost[surface == Surface.VEHICLE] = np.nan
-    rng_m = depth * np.linalg.norm(d_cam, axis=1).astype(np.float32)
+    rng_m = depth * _ray_norms(tuple(np.asarray(K, float).ravel()), width, height)
     shape = (height, width)
     return FrameTruth(surface.reshape(shape), rng_m.reshape(shape), depth.reshape(shape),
                       classes_from_cost(cost).reshape(shape), cost.reshape(shape))

@@ -121,8 +121,8 @@ class Lidar:
         idx = np.nonzero(np.isfinite(r) & (r <= self.spec.max_range_m + 1.0))[0]
         r, face = r[idx].astype(np.float64), face[idx]
         own = self.box_range[idx] <= r
-        points = origins[idx] + dirs[idx] * r[:, None].astype(np.float32)
-        surface = np.where(own, Surface.VEHICLE, self.world.hit_surface(face, points)).astype(np.uint8)
+        hit_surface = self.world.hit_surface(face, origins[idx], dirs[idx], r)
+        surface = np.where(own, Surface.VEHICLE, hit_surface).astype(np.uint8)
         cos_inc = np.abs(np.einsum("ij,ij->i", dirs[idx], normal[idx]))
         r = self._penetrate(r, surface, face, cos_inc, rng)
         keep = (r <= self.spec.max_range_m) & (r >= self.spec.min_range_m)

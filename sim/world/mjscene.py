@@ -71,22 +71,16 @@ class SceneIndex:
     """Per tile, the ids of its geoms (heightfield and object meshes)."""
 
 
-RENDER_STRIDE = 2
-"""The render mesh takes every RENDER_STRIDE-th terrain vertex (1 m): drawing and MuJoCo's mesh BVH cost
-follow triangles, the texture carries the detail, and the surface stays within centimetres of the 0.5 m
-grid that collision and ray casting use."""
-
-
 def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:
-    """Vertices, faces and texture coordinates of one terrain tile's render mesh.
+    """Vertices, faces and texture coordinates of one terrain tile's render mesh: the world's own terrain
+    triangles (two per grid cell, the same diagonal).
 
     Texture coordinates put the tile's edge vertices on the centres of the texture's edge texels, which
     ``GroundPainter`` paints at the edge positions, so neighbouring tiles meet without a wrap-around seam.
     """
     t = world.terrain
-    cells = t.tile_cells
-    rows, cols = np.mgrid[r * cells:(r + 1) * cells + 1:RENDER_STRIDE, c * cells:(c + 1) * cells + 1:RENDER_STRIDE]
-    k = rows.shape[0] - 1
+    k = t.tile_cells
+    rows, cols = np.mgrid[r * k:(r + 1) * k + 1, c * k:(c + 1) * k + 1]
     x, y = t.vertex_xy(rows, cols)
     verts = np.stack([x, y, t.height[rows, cols]], -1).reshape(-1, 3)
     n = world.spec.texture_px

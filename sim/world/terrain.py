@@ -25,8 +25,10 @@ from sim.world.route import Trail
 class TerrainSpec:
     """Grid resolution and extent (metres)."""
 
-    cell_m: float = 0.5
-    tile_cells: int = 50
+    cell_m: float = 1.0
+    """Grid spacing of the heightmap. Every 1 m cell is two world triangles: the same ones are drawn by
+    MuJoCo, ray cast by Open3D and, as a heightfield, collided with; texture carries the finer detail."""
+    tile_cells: int = 25
     corridor_m: float = 130.0
     """Tiles whose centre is farther than this from the trail are not built."""
     trail_smoothing_m: float = 12.0
@@ -152,7 +154,7 @@ def _natural_height(
     xc, yc = x[::COARSE, ::COARSE], y[::COARSE, ::COARSE]
     roll = _upsample(fbm(rng, xc, yc, wl_roll, octaves=3), x.shape)
     hill = _upsample(fbm(rng, xc, yc, wl_hill, octaves=2), x.shape)
-    bumps = fbm(rng, x, y, 3.0, octaves=2)
+    bumps = fbm(rng, x, y, 4.0, octaves=2)
     return amp["roll_amplitude_m"] * roll + amp["hill_amplitude_m"] * hill + amp["bumps_amplitude_m"] * bumps
 
 

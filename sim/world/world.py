@@ -53,10 +53,14 @@ class Triangles:
     """(F,) float32 the same for tall grass."""
     n_terrain: int
     """Faces [0, n_terrain) are terrain; the rest are objects."""
+    mixed: np.ndarray
+    """(F,) bool: terrain faces whose cell straddles a trail or tall-grass edge."""
 
 
-def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vertices, faces and per-face classes of every built tile, two triangles per grid cell."""
+def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, ...]:
+    """Vertices, faces, per-face classes and per-face "mixed" flags of every built tile, two triangles per
+    grid cell. A face is mixed when its cell's corners disagree on trail / grass / tall grass, so the class
+    of a point on it has to be read from the continuous fields (``Terrain.ground_surface``)."""
     ny, nx = terrain.shape
     rows, cols = np.mgrid[0:ny, 0:nx]
     x, y = terrain.vertex_xy(rows, cols)
@@ -75,7 +79,11 @@ def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.nda
     cls = np.tile(terrain.cell_class[cr, cc], 2)
     cls[cls == Surface.TRAIL] = Surface.GRASS
     cls[centroid_d < half[faces].mean(1)] = Surface.TRAIL
-    return verts, faces, cls
+    corners = np.stack([v00, v01, v10, v11], 1)
+    on_trail = (dist - half)[corners] < 0
+    tall = terrain.tall_mask.ravel()[corners] > 0.5
+    mixed = (on_trail.any(1) & ~on_trail.all(1)) | (tall.any(1) & ~tall.all(1))
+    return verts, faces, cls, np.tile(mixed, 2)
 
 
 def _face_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -94,7 +102,7 @@ def _blade_heights(terrain: Terrain, biomes: list[Biome], faces: np.ndarray) -> 
 
 def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[Biome]) -> Triangles:
     """Terrain triangles first, then every object part's, with their attributes."""
-    verts, faces, cls = _terrain_triangles(terrain)
+    verts, faces, cls, mixed = _terrain_triangles(terrain)
     short, tall = _blade_heights(terrain, biomes, faces)
     n_terrain = len(faces)
     heights = [np.zeros(len(faces), np.float32)]
@@ -112,7 +120,8 @@ def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[B
     slope = np.degrees(np.arccos(np.clip(np.abs(normals[:, 2]), 0, 1))).astype(np.float32)
     pad = np.zeros(len(faces) - n_terrain, np.float32)
     return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals,
-                     np.concatenate([short, pad]), np.concatenate([tall, pad]), n_terrain)
+                     np.concatenate([short, pad]), np.concatenate([tall, pad]), n_terrain,
+                     np.concatenate([mixed, np.zeros(len(pad), bool)]))
 
 
 class World:
@@ -149,12 +158,14 @@ class World:
             return t, pid, out["primitive_normals"].numpy()
         return t, pid
 
-    def hit_surface(self, face: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Surface class of ray hits (face ids >= 0, world points (N,3)): objects by their face, ground by
-        ``Terrain.ground_surface`` at the hit point."""
-        surface = self.triangles.surface[face].copy()
-        ground = face < self.triangles.n_terrain
-        surface[ground] = self.terrain.ground_surface(points[ground, 0], points[ground, 1])
+    def hit_surface(self, face: np.ndarray, origins: np.ndarray, dirs: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Surface class of ray hits (face ids >= 0 of rays origins + t * dirs): by the face, except on faces
+        that straddle an edge, where ``Terrain.ground_surface`` decides at the hit point."""
+        surface = self.triangles.surface[face]
+        edge = np.nonzero(self.triangles.mixed[face])[0]
+        o = origins if origins.ndim == 1 else origins[edge]
+        p = o + dirs[edge] * t[edge, None]
+        surface[edge] = self.terrain.ground_surface(p[:, 0], p[:, 1])
         return surface
 
     def start_pose(self) -> tuple[np.ndarray, float]:
