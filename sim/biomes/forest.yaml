@@ -50,6 +50,6 @@ sky:
   sun_color: [0.85, 0.82, 0.75]
   ambient: [0.35, 0.38, 0.40]
 texture:
-  grain_contrast: 0.35
-  patch_contrast: 0.30
+  grain_contrast: 0.55
+  patch_contrast: 0.35
   texels_per_m: 10

@@ -41,8 +41,8 @@ logs:
   colors: [[0.45, 0.38, 0.30]]
 sky:
   zenith: [0.30, 0.55, 0.90]
-  horizon: [0.85, 0.85, 0.80]
-  haze_color: [0.86, 0.83, 0.74]
+  horizon: [0.72, 0.80, 0.90]
+  haze_color: [0.80, 0.80, 0.76]
   haze_start_m: 90.0
   haze_end_m: 650.0
   sun_azimuth_deg: 200.0
@@ -50,6 +50,6 @@ sky:
   sun_color: [1.0, 0.95, 0.85]
   ambient: [0.45, 0.43, 0.40]
 texture:
-  grain_contrast: 0.30
-  patch_contrast: 0.25
+  grain_contrast: 0.5
+  patch_contrast: 0.35
   texels_per_m: 10

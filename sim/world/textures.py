@@ -115,7 +115,8 @@ def paint_atlas(
     grain = tileable_detail(rng, size)
     atlas = np.zeros((size, size, 3), np.float32)
     for k in range(g * g):
-        base = np.asarray(colors[k % len(colors)], np.float32) * rng.uniform(0.85, 1.15, 3)
+        tint = rng.uniform(0.85, 1.15) * rng.uniform(0.96, 1.04, 3)  # brightness, and a little hue
+        base = np.asarray(colors[k % len(colors)], np.float32) * tint
         r, c = divmod(k, g)
         atlas[r * p:(r + 1) * p, c * p:(c + 1) * p] = base
     atlas *= (1 + contrast * 1.5 * grain)[..., None]
