@@ -1,0 +1,91 @@
+"""ALTER's labelling parameters in one typed config; defaults are the paper's values where it gives them
+and the documented choices of ALTER-NOTES.md where it does not ([R] marks those)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    """The robot-centred voxel map (metres, seconds)."""
+
+    voxel_m: float = 0.25
+    half_extent_m: float = 60.0
+    """The map spans +-60 m around the robot in x and y (120 m x 120 m)."""
+    half_height_m: float = 10.0
+    """[R] ... and +-10 m in z around the robot."""
+    min_range_m: float = 1.0
+    """[R] points closer than this to the sensor are dropped (G-VOM's min_point_distance)."""
+    ego_box_m: tuple[float, float, float] = (3.2, 1.8, 2.6)
+    """[R] length, width, height of the box around the vehicle (base frame, centred at base + z/2 - 0.6 m)
+    whose points are the vehicle itself and are dropped."""
+    evict_every: int = 10
+    """Scans between sweeps that free voxels the robot has left behind."""
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """Ground estimate, object height, slope and planarity (metres, m/m)."""
+
+    dense_points: int = 3
+    """[R] a voxel with at least this many points is 'dense' (ground measurement)."""
+    top_points: int = 2
+    """[R] voxels with fewer points do not count for the pillar's top (suppresses single-point dust)."""
+    planarity_points: int = 5
+    """[R] fewer points than this: pool the 3x3x3 neighbourhood; still fewer: planarity unknown."""
+    filter_radius_m: float = 2.0
+    filter_sharpness: float = 5.0
+    filter_low_m: float = -3.0
+    filter_high_m: float = 0.5
+    fill_radius_m: float = 1.0
+    fill_sharpness: float = 2.0
+    fill_threshold: float = 0.05
+    mrf_radius_m: float = 1.0
+    mrf_sharpness: float = 2.0
+    mrf_iterations: int = 5
+    mrf_alpha: float = 1.0
+    mrf_beta: float = 1.0
+    mrf_lr: float = 0.05
+    slope_radius_m: float = 1.0
+    max_slope: float = 2.0
+    overhang_m: float | None = None
+    """[R] ignore points higher than this above ground for object height (None: the paper's literal rule)."""
+    base_height_m: float | None = 0.55
+    """[R] height of the odometry frame above the ground under the vehicle; seeds the ground where the
+    LiDAR cannot see (None: no seeding)."""
+    seed_radius_m: float = 2.0
+
+
+@dataclass(frozen=True)
+class CostConfig:
+    """J = 10 where object height >= h_thresh, else clip(6 - s_p * f_p + s_s * f_s, 0, 6)."""
+
+    h_thresh_m: float = 1.0
+    s_p: float = 3.0
+    s_s: float = 1.0
+    p_offset: float = 0.0
+    """[R] f_p = s_p * max(0, planarity - p_offset); 0 keeps the paper's linear scaling."""
+
+
+@dataclass(frozen=True)
+class LabelConfig:
+    """Near-to-far labelling: delay, admissible region, image rows (metres, seconds)."""
+
+    delay_s: float = 5.0
+    past_s: float = 10.0
+    near_m: float = 30.0
+    far_m: float = 100.0
+    pose_spacing_m: float = 0.5
+    top_fraction: float = 0.5
+    min_voxel_points: int = 2
+
+
+@dataclass(frozen=True)
+class AlterLabelConfig:
+    """Everything the self-supervised labelling stage needs."""
+
+    map: MapConfig = field(default_factory=MapConfig)
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    cost: CostConfig = field(default_factory=CostConfig)
+    labels: LabelConfig = field(default_factory=LabelConfig)
