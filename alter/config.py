@@ -34,6 +34,12 @@ class FeatureConfig:
     """[R] voxels with fewer points do not count for the pillar's top (suppresses single-point dust)."""
     planarity_points: int = 5
     """[R] fewer points than this: pool the 3x3x3 neighbourhood; still fewer: planarity unknown."""
+    planarity_cell: str = "pillar"
+    """[R] "pillar": planarity of a BEV cell's points from the ground to ``planarity_band_m`` above it (the
+    issue's "features per cell"; grass blades spread those points in height, a trail does not); "voxel":
+    of each 0.25 m voxel alone (3x3x3 neighbourhood when sparse). Measured separation of trail and grass
+    is far better per pillar, see README."""
+    planarity_band_m: float = 0.5
     filter_radius_m: float = 2.0
     filter_sharpness: float = 5.0
     filter_low_m: float = -3.0
@@ -62,10 +68,12 @@ class CostConfig:
     """J = 10 where object height >= h_thresh, else clip(6 - s_p * f_p + s_s * f_s, 0, 6)."""
 
     h_thresh_m: float = 1.0
-    s_p: float = 3.0
+    s_p: float = 9.0
+    """[R] with p_offset, maps the measured pillar planarity of trail (about 0.9) to J ~ 1 and of grass
+    (about 0.45) to J ~ 5; the paper's literal s_p = 1, p_offset = 0 can never give a low cost."""
     s_s: float = 1.0
-    p_offset: float = 0.0
-    """[R] f_p = s_p * max(0, planarity - p_offset); 0 keeps the paper's linear scaling."""
+    p_offset: float = 0.35
+    """[R] f_p = s_p * max(0, planarity - p_offset)."""
 
 
 @dataclass(frozen=True)

@@ -124,7 +124,7 @@ class Lidar:
         hit_surface = self.world.hit_surface(face, origins[idx], dirs[idx], r)
         surface = np.where(own, Surface.VEHICLE, hit_surface).astype(np.uint8)
         cos_inc = np.abs(np.einsum("ij,ij->i", dirs[idx], normal[idx]))
-        r = self._penetrate(r, surface, face, cos_inc, rng)
+        r = self._penetrate(r, surface, face, cos_inc, origins[idx], dirs[idx], rng)
         keep = (r <= self.spec.max_range_m) & (r >= self.spec.min_range_m)
         keep &= rng.random(len(r)) < self._return_probability(r, cos_inc, surface)
         idx, r, surface = idx[keep], r[keep], surface[keep]
@@ -135,17 +135,30 @@ class Lidar:
                          self.offset_s[idx].astype(np.float32), _pose(pos[0], rot[0]), _pose(pos[-1], rot[-1]),
                          surface, self.cycle[idx].astype(np.int32))
 
-    def _penetrate(self, r, surface, face, cos_inc, rng) -> np.ndarray:
+    def _penetrate(self, r, surface, face, cos_inc, origins, dirs, rng) -> np.ndarray:
         """Returns from grass come from a random height within the blades, so they land short of the ground
-        by that height over the sine of the grazing angle."""
+        by that height over the sine of the grazing angle. The return must lie above grass: where the
+        shortened ray would end over the trail (it entered the canopy through its edge), the depth is halved
+        until it does not."""
         grass = np.nonzero((surface == Surface.GRASS) | (surface == Surface.TALL_GRASS))[0]
         if len(grass) == 0:
             return r
         tri = self.world.triangles
         tall = surface[grass] == Surface.TALL_GRASS
         blade = np.where(tall, tri.blade_tall[face[grass]], tri.blade_short[face[grass]])
+        depth = rng.random(len(grass)) * blade / np.maximum(cos_inc[grass], 0.05)
+        todo = np.arange(len(grass))
+        for _ in range(4):
+            g = grass[todo]
+            p = origins[g] + dirs[g] * (r[g] - depth[todo])[:, None].astype(np.float32)
+            over_trail = self.world.terrain.ground_surface(p[:, 0], p[:, 1]) == Surface.TRAIL
+            todo = todo[over_trail]
+            if len(todo) == 0:
+                break
+            depth[todo] *= 0.5
+        depth[todo] = 0.0
         out = r.copy()
-        out[grass] -= rng.random(len(grass)) * blade / np.maximum(cos_inc[grass], 0.05)
+        out[grass] -= depth
         return out
 
     def _return_probability(self, r, cos_inc, surface) -> np.ndarray:
