@@ -44,6 +44,9 @@ class FeatureConfig:
     filter_sharpness: float = 5.0
     filter_low_m: float = -3.0
     filter_high_m: float = 0.5
+    min_filter_radius_m: float = 1.5
+    min_filter_rise_m: float = 0.6
+    """[R] reject ground measurements more than this above the lowest one within the radius (0: off)."""
     fill_radius_m: float = 1.0
     fill_sharpness: float = 2.0
     fill_threshold: float = 0.05

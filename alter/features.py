@@ -161,6 +161,13 @@ def estimate_ground(z_meas: np.ndarray, cfg: FeatureConfig, res: float) -> tuple
     avg = conv(z * m, k) / np.maximum(wsum, 1e-6)
     diff = z - avg
     keep = (m > 0) & (((diff > cfg.filter_low_m) & (diff < cfg.filter_high_m)) | (wsum < 1e-6))
+    if cfg.min_filter_radius_m > 0:
+        # [R] objects wider than the Gaussian's reach (a bush, a rock) lift all their cells together: reject
+        # cells standing higher than this above the lowest measurement around them
+        r = max(int(round(cfg.min_filter_radius_m / res)), 1)
+        disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        lowest = cv2.erode(np.where(keep, z, np.float32(1e6)).astype(np.float32), disk)
+        keep &= z - lowest < cfg.min_filter_rise_m
     m = keep.astype(np.float32)
     z = z * m
     kf = gaussian_kernel(cfg.fill_radius_m, cfg.fill_sharpness, res)

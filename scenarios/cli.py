@@ -20,6 +20,16 @@ def _preview(args: argparse.Namespace) -> int:
     return 0
 
 
+def _labels(args: argparse.Namespace) -> int:
+    from scenarios.label_figure import run_labels
+
+    for biome in args.biome:
+        print(f"labels: driving '{biome}' for {args.seconds:.0f} s and labelling its frames ...", flush=True)
+        out = run_labels(biome, Path(args.out), seconds=args.seconds, seed=args.seed)
+        print(f"labels: wrote {out} and its scores beside it", flush=True)
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
@@ -36,8 +46,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/preview", help="output directory")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_preview)
+    lab = sub.add_parser("labels", help="run ALTER's near-to-far labelling on a drive; write Fig. 3 and scores")
+    lab.add_argument("--biome", action="append", required=True, help="bundled biome name or YAML path")
+    lab.add_argument("--seconds", type=float, default=30.0, help="simulated seconds to drive")
+    lab.add_argument("--out", default="out/labels", help="output directory")
+    lab.add_argument("--seed", type=int, default=0)
+    lab.set_defaults(func=_labels)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
-    b.add_argument("what", choices=["sim"])
+    b.add_argument("what", choices=["sim", "labels"])
     b.add_argument("--json", help="also write the figures to this file")
     b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
     b.set_defaults(func=_bench)

@@ -1,0 +1,137 @@
+"""Near-to-far self-supervised labels: an image taken at t is labelled from the voxel map accumulated
+until t + d, keeping only voxels the LiDAR saw from close by (within 30 m of a vehicle pose in
+[t - past, t + d]) and within 100 m of the camera; every voxel still occludes. The LiDAR-only view is the
+same ray cast of the map as of t, with no future data and no trimming.
+
+The map is streamed: ``NearToFarLabeler`` takes odometry, sweeps and images in time order and hands back
+each image's label as soon as the map has reached t + d.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from alter.config import AlterLabelConfig
+from alter.cost import voxel_cost
+from alter.features import Features, compute_features
+from alter.frames import CameraImage, LidarSweep, PoseStamped
+from alter.poses import PoseBuffer
+from alter.raycast import cast_boxes, vertical_runs, visible_voxels
+from alter.registration import register
+from alter.voxel_map import VoxelMap, VoxelSnapshot
+
+
+@dataclass(frozen=True)
+class ImageLabel:
+    """Per-pixel cost (rows, W) float32 of an image's labelled rows (NaN: no label), z-depth of the voxel
+    that gave it (m, inf: none), and the time of the image."""
+
+    t: float
+    cost: np.ndarray
+    depth_m: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        return np.isfinite(self.cost)
+
+
+@dataclass
+class MapCosts:
+    """A snapshot with its features and per-voxel costs, computed once per map time."""
+
+    time: float
+    snap: VoxelSnapshot
+    features: Features
+    cost: np.ndarray
+
+
+class NearToFarLabeler:
+    """Streams sensor data into the voxel map and produces near-to-far labels and LiDAR-only views."""
+
+    def __init__(self, T_base_lidar: np.ndarray, config: AlterLabelConfig = AlterLabelConfig()) -> None:
+        self.config = config
+        self.T_base_lidar = np.asarray(T_base_lidar, float)
+        self.poses = PoseBuffer(keep_s=config.labels.past_s + config.labels.delay_s + 30.0)
+        self.map = VoxelMap(config.map)
+        self.pending: list[CameraImage] = []
+        self._costs: MapCosts | None = None
+
+    def add_pose(self, sample: PoseStamped) -> None:
+        self.poses.add(sample)
+
+    def add_sweep(self, sweep: LidarSweep) -> None:
+        """Register a sweep with the odometry and insert it (the map centre follows the vehicle)."""
+        if len(self.poses) == 0:
+            raise ValueError("a LiDAR sweep arrived before any odometry: cannot place it")
+        pts = register(sweep, self.poses, self.T_base_lidar, self.config.map)
+        self.map.set_centre(self.poses.pose_at(sweep.t_end)[:3, 3])
+        self.map.insert(pts, sweep.t_end)
+
+    def add_image(self, image: CameraImage) -> None:
+        """Queue an image for labelling once the map reaches its time plus the delay."""
+        self.pending.append(image)
+
+    def ready(self) -> list[tuple[CameraImage, ImageLabel]]:
+        """Labels of the queued images whose delay has passed, oldest first."""
+        done = [im for im in self.pending if im.t + self.config.labels.delay_s <= self.map.time]
+        self.pending = [im for im in self.pending if im.t + self.config.labels.delay_s > self.map.time]
+        return [(im, self.label(im)) for im in done]
+
+    def costs(self) -> MapCosts:
+        """Features and voxel costs of the map as it stands (cached until the map changes)."""
+        if self._costs is None or self._costs.time != self.map.time:
+            snap = self.map.snapshot(self.config.labels.min_voxel_points)
+            f = compute_features(snap, self.config.features, self.map.nxy, self.poses.positions())
+            self._costs = MapCosts(self.map.time, snap, f, voxel_cost(f, self.config.cost))
+        return self._costs
+
+    def label(self, image: CameraImage) -> ImageLabel:
+        """Near-to-far label of an image from the current map (call when the map has reached t + d)."""
+        lc = self.config.labels
+        mc = self.costs()
+        traj = self.poses.trajectory(image.t - lc.past_s, image.t + lc.delay_s, lc.pose_spacing_m)
+        centres = mc.snap.centres()
+        admissible = np.zeros(len(centres), bool)
+        if len(traj):
+            d, _ = cKDTree(traj).query(centres[:, :2], distance_upper_bound=lc.near_m)
+            admissible = np.isfinite(d)
+        cam = image.pose_camera_in_world[:3, 3]
+        admissible &= np.linalg.norm(centres[:, :2] - cam[:2], axis=1) <= lc.far_m
+        return self._render(image, mc, admissible)
+
+    def lidar_only(self, image: CameraImage) -> ImageLabel:
+        """The LiDAR-only baseline's view of an image: the map as of now (no future), no trimming."""
+        mc = self.costs()
+        return self._render(image, mc, np.ones(len(mc.cost), bool))
+
+    def _render(self, image: CameraImage, mc: MapCosts, admissible: np.ndarray) -> ImageLabel:
+        lc = self.config.labels
+        w, h = image.size
+        rows = int(round(h * lc.top_fraction))
+        res = mc.snap.voxel_m
+        centres = mc.snap.centres()
+        vis = visible_voxels(centres, image.K, image.pose_camera_in_world, w, rows, lc.far_m, res)
+        lo, size, first = self._boxes(mc, vis)
+        box, depth = cast_boxes(lo, size, image.K, image.pose_camera_in_world, w, rows)
+        hit = box >= 0
+        cost = np.full(rows * w, np.nan, np.float32)
+        src = first[box[hit]]
+        cost[hit] = np.where(admissible[src], mc.cost[src], np.nan)
+        return ImageLabel(image.t, cost.reshape(rows, w), depth.reshape(rows, w))
+
+    def _boxes(self, mc: MapCosts, vis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Boxes to ray cast and, per box, a voxel whose label it carries. With per-pillar costs every voxel
+        of a gap-free vertical run has the same label, so a run is one box (several times fewer
+        triangles); otherwise each voxel is its own box."""
+        res = mc.snap.voxel_m
+        idx = mc.snap.idx[vis]
+        if self.config.features.planarity_cell != "pillar":
+            return (idx * res).astype(np.float32), np.full((len(vis), 3), res, np.float32), vis
+        _, runs = vertical_runs(idx)
+        lo = idx[runs[:, 0]] * res
+        size = np.full((len(runs), 3), res)
+        size[:, 2] = runs[:, 1] * res
+        return lo.astype(np.float32), size.astype(np.float32), vis[runs[:, 0]]
