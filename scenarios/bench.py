@@ -129,24 +129,25 @@ def _label_timings(quick: bool) -> dict:
     world = World(WorldSpec(route=RouteSpec(segments=(Segment("forest", 300.0),)), texture_px=64))
     drive = Drive(world, DriveSpec(camera_hz=1.0))
     lab = NearToFarLabeler(lidar_extrinsic(drive.sim))
-    insert, images = [], []
+    insert, images, sweep = [], [], None
     for m in drive.run(8.0 if quick else 15.0):
         if isinstance(m, OdometrySample):
             lab.add_pose(to_pose(m))
         elif isinstance(m, LidarScan):
+            sweep = to_sweep(m)
             t0 = time.perf_counter()
-            lab.add_sweep(to_sweep(m))
+            lab.add_sweep(sweep)
             insert.append((time.perf_counter() - t0) * 1e3)
         elif isinstance(m, FrameWithTruth):
             images.append(to_image(m.frame))
     drive.close()
-    sweep = to_sweep(m) if isinstance(m, LidarScan) else None
     reg_ms = _timed(lambda: register(sweep, lab.poses, lab.T_base_lidar, lab.config.map), 5)[0] if sweep else 0
     lab._costs = None
     features_ms, _ = _timed(lambda: (setattr(lab, "_costs", None), lab.costs()), 3)
     old = [im for im in images if im.t + 5.0 <= lab.map.time] or images
     label_ms, _ = _timed(lambda: lab.label(old[-1]), 3)
-    return {"map_insert_ms_per_scan": round(median(insert), 1), "register_ms_per_scan": round(reg_ms, 1),
+    return {"map_insert_ms_per_scan": round(median(insert), 1),
+            "map_insert_note": "register (de-skew) plus insert of one sweep", "register_ms_per_scan": round(reg_ms, 1),
             "features_ms": round(features_ms, 1), "raycast_ms": round(label_ms, 1),
             "label_s_per_frame": round((features_ms + label_ms) / 1e3, 3),
             "label_note": "label_s_per_frame = features of the map at t + d plus one image's ray cast"}
