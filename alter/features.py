@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy.sparse import coo_matrix
 
 from alter.config import FeatureConfig
 from alter.voxel_map import VoxelSnapshot, covariance_from_sums, pack
@@ -103,11 +104,16 @@ def pillar_planarity(snap: VoxelSnapshot, pillar: np.ndarray, ground: np.ndarray
     g = ground.ravel()[np.maximum(pillar, 0)]
     zc = (snap.idx[:, 2] + 0.5) * snap.voxel_m
     ok = (pillar >= 0) & np.isfinite(g) & (zc >= g - snap.voxel_m) & (zc <= g + cfg.planarity_band_m)
-    d = np.zeros((int(ok.sum()), 3))
-    d[:, 2] = zc[ok] - g[ok]
-    sums = shift_sums(snap.stats[ok], snap.n[ok], d)
-    n = np.bincount(pillar[ok], snap.n[ok], minlength=size * size)
-    total = np.stack([np.bincount(pillar[ok], sums[:, i], minlength=size * size) for i in range(9)], 1)
+    # every voxel of a pillar shares its x-y centre, so moving its sums to the pillar's frame only shifts z
+    m = snap.n[ok].astype(np.float64)
+    st = snap.stats[ok].astype(np.float64)
+    dz = zc[ok] - g[ok]
+    cols = np.column_stack([m, st[:, 0], st[:, 1], st[:, 2] + m * dz, st[:, 3], st[:, 4],
+                            st[:, 5] + 2 * dz * st[:, 2] + m * dz**2, st[:, 6], st[:, 7] + dz * st[:, 0],
+                            st[:, 8] + dz * st[:, 1]])
+    agg = coo_matrix((np.ones(len(m)), (pillar[ok], np.arange(len(m)))), shape=(size * size, len(m))).tocsr()
+    summed = agg @ cols
+    n, total = summed[:, 0], summed[:, 1:]
     out = np.full(size * size, np.nan)
     enough = n >= cfg.planarity_points
     out[enough] = planarity_from_cov(covariance_from_sums(n[enough], total[enough]))

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
-from scipy.spatial import cKDTree
 
 from alter.config import AlterLabelConfig
 from alter.cost import voxel_cost
@@ -46,6 +46,19 @@ class MapCosts:
     snap: VoxelSnapshot
     features: Features
     cost: np.ndarray
+
+
+def near_trajectory(f: Features, traj_xy: np.ndarray, radius_m: float) -> np.ndarray:
+    """(G,G) bool: BEV cells within ``radius_m`` (xy) of a trajectory point, by a distance transform."""
+    size = f.size
+    cells = np.floor(np.asarray(traj_xy).reshape(-1, 2) / f.res).astype(np.int64) - f.origin
+    ok = np.all((cells >= 0) & (cells < size), axis=1)
+    if not ok.any():
+        return np.zeros((size, size), bool)
+    seeds = np.full((size, size), 255, np.uint8)
+    seeds[cells[ok, 0], cells[ok, 1]] = 0
+    dist = cv2.distanceTransform(seeds, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return dist * f.res <= radius_m
 
 
 class NearToFarLabeler:
@@ -93,13 +106,10 @@ class NearToFarLabeler:
         lc = self.config.labels
         mc = self.costs()
         traj = self.poses.trajectory(image.t - lc.past_s, image.t + lc.delay_s, lc.pose_spacing_m)
-        centres = mc.snap.centres()
-        admissible = np.zeros(len(centres), bool)
-        if len(traj):
-            d, _ = cKDTree(traj).query(centres[:, :2], distance_upper_bound=lc.near_m)
-            admissible = np.isfinite(d)
+        near = near_trajectory(mc.features, traj, lc.near_m).ravel()
+        admissible = (mc.features.pillar >= 0) & near[np.maximum(mc.features.pillar, 0)]
         cam = image.pose_camera_in_world[:3, 3]
-        admissible &= np.linalg.norm(centres[:, :2] - cam[:2], axis=1) <= lc.far_m
+        admissible &= np.linalg.norm(mc.snap.centres()[:, :2] - cam[:2], axis=1) <= lc.far_m
         return self._render(image, mc, admissible)
 
     def lidar_only(self, image: CameraImage) -> ImageLabel:

@@ -54,22 +54,46 @@ def vertical_runs(idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return run, np.stack([order[starts], counts], 1)
 
 
+# For each axis, the two faces of a unit cube as two triangles each: index [axis][side] -> (2,3) corners.
+_FACES = {
+    (0, 0): [[0, 4, 7], [0, 7, 3]], (0, 1): [[1, 2, 6], [1, 6, 5]],
+    (1, 0): [[0, 1, 5], [0, 5, 4]], (1, 1): [[3, 7, 6], [3, 6, 2]],
+    (2, 0): [[0, 3, 2], [0, 2, 1]], (2, 1): [[4, 5, 6], [4, 6, 7]],
+}
+
+
+def facing_triangles(lo: np.ndarray, size: np.ndarray, eye: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Triangles of the box faces that face ``eye`` (at most three per box: a ray from the eye can only
+    enter a closed box through them), as vertices (V,3), triangles (T,3) and the box of each triangle."""
+    verts = (lo[:, None, :] + CUBE_V[None] * size[:, None, :]).reshape(-1, 3).astype(np.float32)
+    tris, owner = [], []
+    boxes = np.arange(len(lo))
+    for axis in range(3):
+        below = eye[axis] < lo[:, axis]
+        above = eye[axis] > lo[:, axis] + size[:, axis]
+        for side, sel in ((0, below), (1, above)):
+            b = boxes[sel]
+            t = np.asarray(_FACES[(axis, side)], np.int64)[None] + 8 * b[:, None, None]
+            tris.append(t.reshape(-1, 3))
+            owner.append(np.repeat(b, 2))
+    return verts, np.concatenate(tris).astype(np.uint32), np.concatenate(owner)
+
+
 def cast_boxes(lo: np.ndarray, size: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray, width: int,
                rows: int) -> tuple[np.ndarray, np.ndarray]:
     """Which axis-aligned box (lower corner (B,3), extent (B,3), metres) each pixel of the first ``rows``
     rows sees (-1 none), and the z-depth (m) of that hit."""
-    n = len(lo)
-    if n == 0:
+    if len(lo) == 0:
         return np.full(rows * width, -1, np.int64), np.full(rows * width, np.inf, np.float32)
-    verts = (lo[:, None, :].astype(np.float32) + CUBE_V[None] * size[:, None, :].astype(np.float32)).reshape(-1, 3)
-    tris = (CUBE_T[None] + (8 * np.arange(n, dtype=np.uint32))[:, None, None]).reshape(-1, 3)
+    eye = T_world_camera[:3, 3]
+    verts, tris, owner = facing_triangles(lo.astype(np.float64), size.astype(np.float64), eye)
     scene = o3d.t.geometry.RaycastingScene(nthreads=2)
     scene.add_triangles(o3d.core.Tensor(verts), o3d.core.Tensor(tris))
     d = _camera_rays(tuple(np.asarray(K, float).ravel()), width, rows) @ T_world_camera[:3, :3].T.astype(np.float32)
-    o = np.broadcast_to(T_world_camera[:3, 3].astype(np.float32), d.shape)
+    o = np.broadcast_to(eye.astype(np.float32), d.shape)
     out = scene.cast_rays(o3d.core.Tensor(np.concatenate([o, d], 1)), nthreads=2)
     prim = out["primitive_ids"].numpy().astype(np.int64)
     hit = prim != o3d.t.geometry.RaycastingScene.INVALID_ID
-    vid = np.where(hit, prim // 12, -1)
+    box = np.where(hit, owner[np.where(hit, prim, 0)], -1)
     depth = np.where(hit, out["t_hit"].numpy(), np.inf).astype(np.float32)
-    return vid, depth
+    return box, depth
