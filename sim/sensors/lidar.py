@@ -147,7 +147,7 @@ class Lidar:
         tall = surface[grass] == Surface.TALL_GRASS
         blade = np.where(tall, tri.blade_tall[face[grass]], tri.blade_short[face[grass]])
         depth = rng.random(len(grass)) * blade / np.maximum(cos_inc[grass], 0.05)
-        todo = np.arange(len(grass))
+        todo = np.nonzero(depth > tri.edge_m[face[grass]] - 1.0)[0]  # only returns that may reach the trail
         for _ in range(4):
             g = grass[todo]
             p = origins[g] + dirs[g] * (r[g] - depth[todo])[:, None].astype(np.float32)

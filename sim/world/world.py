@@ -55,6 +55,8 @@ class Triangles:
     """Faces [0, n_terrain) are terrain; the rest are objects."""
     mixed: np.ndarray
     """(F,) bool: terrain faces whose cell straddles a trail or tall-grass edge."""
+    edge_m: np.ndarray
+    """(F,) float32 distance (m) of a terrain face's centroid beyond the trail's edge (inf for objects)."""
 
 
 def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, ...]:
@@ -83,7 +85,8 @@ def _terrain_triangles(terrain: Terrain) -> tuple[np.ndarray, ...]:
     on_trail = (dist - half)[corners] < 0
     tall = terrain.tall_mask.ravel()[corners] > 0.5
     mixed = (on_trail.any(1) & ~on_trail.all(1)) | (tall.any(1) & ~tall.all(1))
-    return verts, faces, cls, np.tile(mixed, 2)
+    edge = (dist - half)[faces].mean(1).astype(np.float32)
+    return verts, faces, cls, np.tile(mixed, 2), edge
 
 
 def _face_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -102,7 +105,7 @@ def _blade_heights(terrain: Terrain, biomes: list[Biome], faces: np.ndarray) -> 
 
 def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[Biome]) -> Triangles:
     """Terrain triangles first, then every object part's, with their attributes."""
-    verts, faces, cls, mixed = _terrain_triangles(terrain)
+    verts, faces, cls, mixed, edge = _terrain_triangles(terrain)
     short, tall = _blade_heights(terrain, biomes, faces)
     n_terrain = len(faces)
     heights = [np.zeros(len(faces), np.float32)]
@@ -121,7 +124,8 @@ def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[B
     pad = np.zeros(len(faces) - n_terrain, np.float32)
     return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals,
                      np.concatenate([short, pad]), np.concatenate([tall, pad]), n_terrain,
-                     np.concatenate([mixed, np.zeros(len(pad), bool)]))
+                     np.concatenate([mixed, np.zeros(len(pad), bool)]),
+                     np.concatenate([edge, np.full(len(pad), np.inf, np.float32)]))
 
 
 class World:
