@@ -1,0 +1,84 @@
+"""Training cycles: the frozen encoder's features are computed once per frame and cached; a cycle trains one
+head's decoder on a buffer's frames for a budget of optimizer steps (deterministic) or, in real-time mode,
+of wall seconds; afterwards a head is usable when its loss on the last 20 s of labelled frames is under
+L_usable."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from alter.model.encoder import FrozenEncoder, normalise
+from alter.model.ensemble import Head
+from alter.model.loss import masked_mfb_mse, mfb_weights
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Budget and thresholds (the paper's L_usable = 6; steps chosen so a cycle fits 10 s here [R])."""
+
+    steps_per_cycle: int = 30
+    train_seconds: float | None = None
+    """Real-time mode: train for this many wall seconds instead of a step count."""
+    l_usable: float = 6.0
+
+
+@dataclass
+class EncodedFrame:
+    """One frame's cached encoder features (list of (C,h,w)), embedding (1280,) and label (H,W, NaN holes)."""
+
+    t: float
+    feats: list[torch.Tensor]
+    embedding: torch.Tensor
+    label: torch.Tensor | None = None
+
+
+@torch.no_grad()
+def encode(encoder: FrozenEncoder, images: np.ndarray) -> tuple[list[torch.Tensor], torch.Tensor]:
+    """(B,H,W,3) uint8 top-half crops -> batched features and (B,1280) embeddings."""
+    x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2)
+    feats = encoder(normalise(x))
+    return feats, FrozenEncoder.embedding(feats[-1])
+
+
+def _stack(frames: list[EncodedFrame]) -> tuple[list[torch.Tensor], torch.Tensor]:
+    feats = [torch.stack([f.feats[i] for f in frames]) for i in range(len(frames[0].feats))]
+    return feats, torch.stack([f.label for f in frames])
+
+
+def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> list[float]:
+    """Train ``head`` on labelled frames for the cycle's budget; returns the loss of every step."""
+    feats, target = _stack(frames)
+    weights = mfb_weights(target)
+    head.decoder.train()
+    losses: list[float] = []
+    start = time.perf_counter()
+    while True:
+        if cfg.train_seconds is None and len(losses) >= cfg.steps_per_cycle:
+            break
+        if cfg.train_seconds is not None and time.perf_counter() - start >= cfg.train_seconds:
+            break
+        head.optimizer.zero_grad()
+        loss = masked_mfb_mse(head.decoder(feats)[:, 0], target, weights)
+        loss.backward()
+        head.optimizer.step()
+        losses.append(loss.item())
+    return losses
+
+
+@torch.no_grad()
+def evaluate(head: Head, frames: list[EncodedFrame]) -> float:
+    """The training loss of ``head`` (eval mode) on labelled frames."""
+    feats, target = _stack(frames)
+    head.decoder.eval()
+    return float(masked_mfb_mse(head.decoder(feats)[:, 0], target))
+
+
+def update_usable(head: Head, recent: list[EncodedFrame], cfg: TrainConfig) -> float:
+    """Mark the head usable when its loss on the recent labelled frames is under L_usable; returns the loss."""
+    loss = evaluate(head, recent)
+    head.usable = loss < cfg.l_usable
+    return loss
