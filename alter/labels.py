@@ -93,18 +93,28 @@ class NearToFarLabeler:
         self.pending = [im for im in self.pending if im.t + self.config.labels.delay_s > self.map.time]
         return [(im, self.label(im)) for im in done]
 
-    def costs(self) -> MapCosts:
-        """Features and voxel costs of the map as it stands (cached until the map changes)."""
-        if self._costs is None or self._costs.time != self.map.time:
-            snap = self.map.snapshot(self.config.labels.min_voxel_points)
+    def costs(self, image: CameraImage | None = None) -> MapCosts:
+        """Features and voxel costs of the map as it stands, over the part of it the image's camera can see
+        (the whole map without an image); cached until the map or the camera changes."""
+        view = None
+        if image is not None:
+            T = image.pose_camera_in_world
+            fwd = T[:2, 2] / max(float(np.linalg.norm(T[:2, 2])), 1e-9)
+            view = (T[:2, 3].copy(), fwd, self.config.labels.far_m)
+        key = (self.map.time, None if view is None else tuple(np.r_[view[0], view[1]]))
+        if self._costs is None or self._costs_key != key:
+            snap = self.map.snapshot(self.config.labels.min_voxel_points, view)
             f = compute_features(snap, self.config.features, self.map.nxy, self.poses.positions())
             self._costs = MapCosts(self.map.time, snap, f, voxel_cost(f, self.config.cost))
+            self._costs_key = key
         return self._costs
+
+    _costs_key: tuple | None = None
 
     def label(self, image: CameraImage) -> ImageLabel:
         """Near-to-far label of an image from the current map (call when the map has reached t + d)."""
         lc = self.config.labels
-        mc = self.costs()
+        mc = self.costs(image)
         traj = self.poses.trajectory(image.t - lc.past_s, image.t + lc.delay_s, lc.pose_spacing_m)
         near = near_trajectory(mc.features, traj, lc.near_m).ravel()
         admissible = (mc.features.pillar >= 0) & near[np.maximum(mc.features.pillar, 0)]
@@ -114,7 +124,7 @@ class NearToFarLabeler:
 
     def lidar_only(self, image: CameraImage) -> ImageLabel:
         """The LiDAR-only baseline's view of an image: the map as of now (no future), no trimming."""
-        mc = self.costs()
+        mc = self.costs(image)
         return self._render(image, mc, np.ones(len(mc.cost), bool))
 
     def _render(self, image: CameraImage, mc: MapCosts, admissible: np.ndarray) -> ImageLabel:

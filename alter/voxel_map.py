@@ -191,12 +191,20 @@ class VoxelMap:
             self.index[cells[mine]] = -1
             self._release(out)
 
-    def snapshot(self, min_points: int = 1) -> VoxelSnapshot:
-        """Copies of every voxel inside the window with at least ``min_points`` points."""
+    def snapshot(self, min_points: int = 1, view: tuple[np.ndarray, np.ndarray, float] | None = None
+                 ) -> VoxelSnapshot:
+        """Copies of every voxel inside the window with at least ``min_points`` points; with ``view`` =
+        (eye xy, unit forward xy, range m), only those within range of the eye and not behind it (5 m
+        margins), which is all a camera there can see or have occlude."""
         used = np.nonzero((self.key >= 0) & (self.n >= min_points))[0]
         idx = unpack(self.key[used])
-        keep = used[self._inside(idx)]
-        idx = unpack(self.key[keep])
+        inside = self._inside(idx)
+        if view is not None:
+            eye, fwd, reach = view
+            rel = (idx[:, :2] + 0.5) * self.res - eye
+            inside &= (np.einsum("ij,ij->i", rel, rel) <= (reach + 5.0) ** 2) & (rel @ fwd >= -5.0)
+        keep = used[inside]
+        idx = idx[inside]
         return VoxelSnapshot(idx, self.n[keep].copy(), self.stats[keep].copy(),
                              self.zmin[keep].copy(), self.zmax[keep].copy(), self.t_last[keep].copy(),
                              self.res, self.centre_idx.copy())

@@ -48,7 +48,7 @@ def label_drive(world: World, seconds: float, camera_hz: float = 1.4, seed: int 
             for image, label in labeler.ready():
                 n2f.update(label.cost, truths[image.t])
                 examples.append((image, label, truths.pop(image.t), lidar_views.pop(image.t),
-                                 labeler.costs()))
+                                 labeler.costs(image)))
                 if progress:
                     print(f"  labelled the frame of t = {image.t:.1f} s", flush=True)
                 if len(examples) > 3 * keep:
