@@ -66,6 +66,8 @@ class Drive:
         self.step_index = 0
         self._sweep_t: list[float] = []
         self._sweep_T: list[np.ndarray] = []
+        self._prev_end: tuple[float, np.ndarray] | None = None
+        """The last pose of the previous sweep, so consecutive sweeps share their boundary instant."""
         self.max_cross_track_m = 0.0
 
     def _lidar_box(self) -> tuple[np.ndarray, np.ndarray]:
@@ -112,8 +114,6 @@ class Drive:
         self._prev_end = (times[-1], poses[-1])
         self._sweep_t, self._sweep_T = [], []
         return [self.lidar.scan(times, poses, float(times[0]), self.lidar_rng)]
-
-    _prev_end: tuple[float, np.ndarray] | None = None
 
     def capture(self) -> FrameWithTruth:
         """Render the camera now, with truth when enabled."""
