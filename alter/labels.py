@@ -19,7 +19,7 @@ from alter.cost import voxel_cost
 from alter.features import Features, compute_features
 from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.poses import PoseBuffer
-from alter.raycast import cast_boxes, vertical_runs, visible_voxels
+from alter.raycast import cast_voxels, visible_voxels
 from alter.registration import register
 from alter.voxel_map import VoxelMap, VoxelSnapshot
 
@@ -131,27 +131,11 @@ class NearToFarLabeler:
         lc = self.config.labels
         w, h = image.size
         rows = int(round(h * lc.top_fraction))
-        res = mc.snap.voxel_m
-        centres = mc.snap.centres()
-        vis = visible_voxels(centres, image.K, image.pose_camera_in_world, w, rows, lc.far_m, res)
-        lo, size, first = self._boxes(mc, vis)
-        box, depth = cast_boxes(lo, size, image.K, image.pose_camera_in_world, w, rows)
-        hit = box >= 0
+        vis = visible_voxels(mc.snap.centres(), image.K, image.pose_camera_in_world, w, rows, lc.far_m,
+                             mc.snap.voxel_m)
+        seen, depth = cast_voxels(mc.snap.idx[vis], mc.snap.voxel_m, image.K, image.pose_camera_in_world, w, rows)
+        hit = seen >= 0
+        src = vis[seen[hit]]
         cost = np.full(rows * w, np.nan, np.float32)
-        src = first[box[hit]]
         cost[hit] = np.where(admissible[src], mc.cost[src], np.nan)
         return ImageLabel(image.t, cost.reshape(rows, w), depth.reshape(rows, w))
-
-    def _boxes(self, mc: MapCosts, vis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Boxes to ray cast and, per box, a voxel whose label it carries. With per-pillar costs every voxel
-        of a gap-free vertical run has the same label, so a run is one box (several times fewer
-        triangles); otherwise each voxel is its own box."""
-        res = mc.snap.voxel_m
-        idx = mc.snap.idx[vis]
-        if self.config.features.planarity_cell != "pillar":
-            return (idx * res).astype(np.float32), np.full((len(vis), 3), res, np.float32), vis
-        _, runs = vertical_runs(idx)
-        lo = idx[runs[:, 0]] * res
-        size = np.full((len(runs), 3), res)
-        size[:, 2] = runs[:, 1] * res
-        return lo.astype(np.float32), size.astype(np.float32), vis[runs[:, 0]]

@@ -8,6 +8,8 @@ from functools import lru_cache
 import numpy as np
 import open3d as o3d
 
+from alter.voxel_map import KEY_STRIDE, pack
+
 CUBE_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
                   np.float32)
 CUBE_T = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6],
@@ -40,18 +42,55 @@ def visible_voxels(centres: np.ndarray, K: np.ndarray, T_world_camera: np.ndarra
     return np.nonzero(front & inside)[0]
 
 
-def vertical_runs(idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Group voxels (M,3 integer indices) into runs stacked without gaps in one pillar: the run of each
+def vertical_runs(keys_sorted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Group voxels (packed keys, sorted) into runs stacked without gaps in one pillar: the run of each
     voxel (M,) and, per run, (first voxel, number of voxels) as (R,2)."""
-    order = np.lexsort((idx[:, 2], idx[:, 1], idx[:, 0]))
-    s = idx[order]
-    new = np.r_[True, np.any(s[1:, :2] != s[:-1, :2], axis=1) | (s[1:, 2] != s[:-1, 2] + 1)]
-    run_sorted = np.cumsum(new) - 1
-    run = np.empty(len(idx), np.int64)
-    run[order] = run_sorted
+    new = np.r_[True, keys_sorted[1:] != keys_sorted[:-1] + KEY_STRIDE[2]]
     starts = np.nonzero(new)[0]
-    counts = np.diff(np.r_[starts, len(idx)])
-    return run, np.stack([order[starts], counts], 1)
+    counts = np.diff(np.r_[starts, len(keys_sorted)])
+    return np.cumsum(new) - 1, np.stack([starts, counts], 1)
+
+
+def _join_along(lo: np.ndarray, extent: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Join boxes (lower corner, extent in voxels, (B,3)) that touch along ``axis`` and match in every other
+    coordinate and extent. Returns the joined boxes and the new box of each old one."""
+    other = [a for a in range(3) if a != axis]
+    order = np.lexsort((lo[:, axis], *(lo[:, a] for a in other), *(extent[:, a] for a in other)))
+    s, e = lo[order], extent[order]
+    same = np.all(s[1:, other] == s[:-1, other], axis=1) & np.all(e[1:, other] == e[:-1, other], axis=1)
+    new = np.r_[True, ~same | (s[1:, axis] != s[:-1, axis] + e[:-1, axis])]
+    group = np.empty(len(lo), np.int64)
+    group[order] = np.cumsum(new) - 1
+    starts = np.nonzero(new)[0]
+    joined = e[starts].copy()
+    joined[:, axis] = np.add.reduceat(e[:, axis], starts)
+    return s[starts], joined, group
+
+
+def merge_boxes(idx: np.ndarray, keys_sorted: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cover voxels (M,3 integer indices, sorted by their keys) with few boxes: vertical runs, then boxes
+    side by side joined along x and then along y. Returns each box's lower corner and extent in voxels
+    (B,3) and each voxel's box."""
+    run, runs = vertical_runs(keys_sorted)
+    extent = np.ones((len(runs), 3), np.int64)
+    extent[:, 2] = runs[:, 1]
+    lo, extent, gx = _join_along(idx[runs[:, 0]], extent, 0)
+    lo, extent, gy = _join_along(lo, extent, 1)
+    return lo, extent, gy[gx[run]]
+
+
+def hidden_faces(keys_sorted: np.ndarray, box: np.ndarray, n_boxes: int) -> np.ndarray:
+    """(B,3,2) bool: faces of each box (covering the voxels of ``keys_sorted``; box of each voxel (M,))
+    that lie wholly against other voxels of the set. A ray can never reach such a face first (it would have
+    entered the neighbour before), so it need not be cast against."""
+    out = np.zeros((n_boxes, 3, 2), bool)
+    size = np.bincount(box, minlength=n_boxes)
+    for axis in range(3):
+        for side, step in ((0, -1), (1, 1)):
+            k = keys_sorted + step * KEY_STRIDE[axis]
+            pos = np.minimum(np.searchsorted(keys_sorted, k), len(keys_sorted) - 1)
+            out[:, axis, side] = np.bincount(box, weights=keys_sorted[pos] == k, minlength=n_boxes) == size
+    return out
 
 
 # For each axis, the two faces of a unit cube as two triangles each: index [axis][side] -> (2,3) corners.
@@ -62,9 +101,11 @@ _FACES = {
 }
 
 
-def facing_triangles(lo: np.ndarray, size: np.ndarray, eye: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def facing_triangles(lo: np.ndarray, size: np.ndarray, eye: np.ndarray, hidden: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Triangles of the box faces that face ``eye`` (at most three per box: a ray from the eye can only
-    enter a closed box through them), as vertices (V,3), triangles (T,3) and the box of each triangle."""
+    enter a closed box through them), less the ``hidden`` ones (B,3,2), as vertices (V,3), triangles (T,3)
+    and the box of each triangle."""
     verts = (lo[:, None, :] + CUBE_V[None] * size[:, None, :]).reshape(-1, 3).astype(np.float32)
     tris, owner = [], []
     boxes = np.arange(len(lo))
@@ -72,6 +113,8 @@ def facing_triangles(lo: np.ndarray, size: np.ndarray, eye: np.ndarray) -> tuple
         below = eye[axis] < lo[:, axis]
         above = eye[axis] > lo[:, axis] + size[:, axis]
         for side, sel in ((0, below), (1, above)):
+            if hidden is not None:
+                sel = sel & ~hidden[:, axis, side]
             b = boxes[sel]
             t = np.asarray(_FACES[(axis, side)], np.int64)[None] + 8 * b[:, None, None]
             tris.append(t.reshape(-1, 3))
@@ -79,14 +122,49 @@ def facing_triangles(lo: np.ndarray, size: np.ndarray, eye: np.ndarray) -> tuple
     return verts, np.concatenate(tris).astype(np.uint32), np.concatenate(owner)
 
 
-def cast_boxes(lo: np.ndarray, size: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray, width: int,
-               rows: int) -> tuple[np.ndarray, np.ndarray]:
-    """Which axis-aligned box (lower corner (B,3), extent (B,3), metres) each pixel of the first ``rows``
-    rows sees (-1 none), and the z-depth (m) of that hit."""
-    if len(lo) == 0:
+def lookup(keys_sorted: np.ndarray, order: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Position in the original array of each voxel index (N,3), -1 where absent (``keys_sorted`` =
+    pack(all)[order])."""
+    k = pack(idx)
+    pos = np.minimum(np.searchsorted(keys_sorted, k), len(keys_sorted) - 1)
+    return np.where(keys_sorted[pos] == k, order[pos], -1)
+
+
+def cast_voxels(idx: np.ndarray, voxel_m: float, K: np.ndarray, T_world_camera: np.ndarray, width: int,
+                rows: int) -> tuple[np.ndarray, np.ndarray]:
+    """Which voxel (index into ``idx`` (M,3), -1 none) each pixel of the first ``rows`` rows sees first,
+    and the z-depth (m) of that hit. Voxels are merged into boxes for the cast (fewer triangles, a faster
+    BVH build) and the hit voxel is found from the hit point, just inside the face it crossed."""
+    if len(idx) == 0:
         return np.full(rows * width, -1, np.int64), np.full(rows * width, np.inf, np.float32)
+    keys = pack(idx)
+    order = np.argsort(keys)
+    ks = keys[order]
+    lo, extent, box = merge_boxes(idx[order], ks)
+    hidden = hidden_faces(ks, box, len(lo))
+    hit_box, depth, dirs, normals = cast_boxes(lo * voxel_m, extent * voxel_m, K, T_world_camera, width, rows,
+                                               hidden)
+    hit = hit_box >= 0
+    # step a hundredth of a voxel through the face that was hit (against its eye-facing normal)
+    n = normals[hit] * -np.sign(np.sum(normals[hit] * dirs[hit], axis=1, keepdims=True))
+    p = T_world_camera[:3, 3] + dirs[hit] * depth[hit, None] - n * (0.01 * voxel_m)
+    found = lookup(ks, order, np.floor(p / voxel_m).astype(np.int64))
+    # a ray grazing an edge may land just outside: fall back to the box's first voxel
+    first = np.full(len(lo), -1, np.int64)
+    first[box[::-1]] = order[::-1]
+    out = np.full(rows * width, -1, np.int64)
+    out[hit] = np.where(found >= 0, found, first[hit_box[hit]])
+    return out, depth
+
+
+def cast_boxes(lo: np.ndarray, size: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray, width: int,
+               rows: int, hidden: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Which axis-aligned box (lower corner (B,3), extent (B,3), metres) each pixel of the first ``rows``
+    rows sees (-1 none), the z-depth (m) of that hit, the world ray directions (z-depth 1) and the normals
+    of the faces hit; ``hidden`` (B,3,2) faces are left out."""
     eye = T_world_camera[:3, 3]
-    verts, tris, owner = facing_triangles(lo.astype(np.float64), size.astype(np.float64), eye)
+    verts, tris, owner = facing_triangles(lo.astype(np.float64), size.astype(np.float64), eye, hidden)
     scene = o3d.t.geometry.RaycastingScene(nthreads=2)
     scene.add_triangles(o3d.core.Tensor(verts), o3d.core.Tensor(tris))
     d = _camera_rays(tuple(np.asarray(K, float).ravel()), width, rows) @ T_world_camera[:3, :3].T.astype(np.float32)
@@ -96,4 +174,4 @@ def cast_boxes(lo: np.ndarray, size: np.ndarray, K: np.ndarray, T_world_camera: 
     hit = prim != o3d.t.geometry.RaycastingScene.INVALID_ID
     box = np.where(hit, owner[np.where(hit, prim, 0)], -1)
     depth = np.where(hit, out["t_hit"].numpy(), np.inf).astype(np.float32)
-    return box, depth
+    return box, depth, d, out["primitive_normals"].numpy()

@@ -25,6 +25,10 @@ def pack(idx: np.ndarray) -> np.ndarray:
     return (i[:, 0] << (2 * _BITS)) | (i[:, 1] << _BITS) | i[:, 2]
 
 
+KEY_STRIDE = (1 << (2 * _BITS), 1 << _BITS, 1)
+"""How much a key grows for a step of +1 voxel along x, y and z."""
+
+
 def unpack(keys: np.ndarray) -> np.ndarray:
     mask = (1 << _BITS) - 1
     return np.stack([(keys >> (2 * _BITS)) & mask, (keys >> _BITS) & mask, keys & mask], 1) - _OFF

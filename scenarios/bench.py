@@ -142,15 +142,15 @@ def _label_timings(quick: bool) -> dict:
             images.append(to_image(m.frame))
     drive.close()
     reg_ms = _timed(lambda: register(sweep, lab.poses, lab.T_base_lidar, lab.config.map), 5)[0] if sweep else 0
-    lab._costs = None
-    features_ms, _ = _timed(lambda: (setattr(lab, "_costs", None), lab.costs()), 3)
     old = [im for im in images if im.t + 5.0 <= lab.map.time] or images
-    label_ms, _ = _timed(lambda: lab.label(old[-1]), 3)
+    features_ms, _ = _timed(lambda: (setattr(lab, "_costs", None), lab.costs(old[-1])), 3)
+    label_ms, _ = _timed(lambda: (setattr(lab, "_costs", None), lab.label(old[-1])), 3)
     return {"map_insert_ms_per_scan": round(median(insert), 1),
             "map_insert_note": "register (de-skew) plus insert of one sweep", "register_ms_per_scan": round(reg_ms, 1),
-            "features_ms": round(features_ms, 1), "raycast_ms": round(label_ms, 1),
-            "label_s_per_frame": round((features_ms + label_ms) / 1e3, 3),
-            "label_note": "label_s_per_frame = features of the map at t + d plus one image's ray cast"}
+            "features_ms": round(features_ms, 1), "raycast_ms": round(label_ms - features_ms, 1),
+            "label_s_per_frame": round(label_ms / 1e3, 3),
+            "label_note": "label_s_per_frame: one image labelled from scratch = features of the map at t + d "
+                          "over its view plus the ray cast (raycast_ms = the difference)"}
 
 
 def _label_quality(quick: bool) -> dict:

@@ -1,0 +1,54 @@
+"""Merged, face-culled voxel ray casting sees exactly what casting every voxel as its own cube sees."""
+
+import numpy as np
+
+from alter.raycast import cast_boxes, cast_voxels, merge_boxes
+from alter.voxel_map import pack
+
+K = np.array([[120.0, 0, 64], [0, 120.0, 48], [0, 0, 1]])
+
+
+def _camera_looking_down_x() -> np.ndarray:
+    """Camera 1.5 m up at the origin, looking along +x, tilted 10 degrees down (OpenCV axes)."""
+    a = np.deg2rad(10)
+    fwd = np.array([np.cos(a), 0, -np.sin(a)])
+    right = np.array([0.0, -1, 0])
+    down = np.cross(fwd, right)
+    T = np.eye(4)
+    T[:3, :3] = np.stack([right, down, fwd], 1)
+    T[:3, 3] = [0, 0, 1.5]
+    return T
+
+
+def _scene(rng: np.random.Generator) -> np.ndarray:
+    """Voxel indices (0.25 m): rolling ground 2-40 m ahead with bumps and a few tall posts."""
+    x, y = np.meshgrid(np.arange(8, 160), np.arange(-60, 60), indexing="ij")
+    z = np.round(2 * np.sin(x / 17.0) + rng.integers(0, 2, x.shape)).astype(int)
+    ground = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
+    posts = [np.array([[px, py, pz] for pz in range(0, 12)]) for px, py in rng.integers([20, -40], [150, 40], (15, 2))]
+    return np.unique(np.concatenate([ground, ground - [0, 0, 1], *posts]), axis=0)
+
+
+def test_merged_cast_matches_one_cube_per_voxel():
+    idx = _scene(np.random.default_rng(0))
+    T = _camera_looking_down_x()
+    res = 0.25
+    voxel, depth = cast_voxels(idx, res, K, T, 128, 96)
+    box, depth_ref, _, _ = cast_boxes(idx * res, np.full(idx.shape, res), K, T, 128, 96)
+    hit = box >= 0
+    assert hit.mean() > 0.3
+    np.testing.assert_array_equal(voxel >= 0, hit)
+    np.testing.assert_allclose(depth[hit], depth_ref[hit], atol=1e-4)
+    # ties on shared edges may pick either neighbour; everything else is the same voxel
+    assert (voxel[hit] == box[hit]).mean() > 0.995
+
+
+def test_merge_boxes_covers_every_voxel_once():
+    idx = _scene(np.random.default_rng(1))
+    keys = pack(idx)
+    order = np.argsort(keys)
+    lo, extent, box = merge_boxes(idx[order], keys[order])
+    assert len(lo) < len(idx) / 3
+    assert extent.prod(1).sum() == len(idx)
+    inside = np.all((idx[order] >= lo[box]) & (idx[order] < lo[box] + extent[box]), axis=1)
+    assert inside.all()
