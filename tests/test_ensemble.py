@@ -38,13 +38,15 @@ def test_new_scene_gets_a_new_head_and_the_old_one_is_reselected():
 def test_inference_falls_back_to_lidar_when_far_or_unusable():
     ens = Ensemble(EnsembleConfig())
     forest = _scene(1)
-    head = ens.add(UNetDecoder(), bank=forest, usable=True)
+    head = ens.add(UNetDecoder(), bank=forest, usable=True, publish=True)
     assert ens.for_inference(forest, 1.0) is head
     black = torch.zeros(3, 1280)
     black[:, 0] = 1.0  # one dead-channel direction, as a black frame gives
     assert ens.for_inference(black, 2.0) is None
     head.usable = False
-    assert ens.for_inference(forest, 3.0) is None
+    assert ens.for_inference(forest, 3.0) is head, "inference sees the published head until republished"
+    head.published = head.snapshot()
+    assert ens.for_inference(forest, 4.0) is None
 
 
 def test_capacity_drops_the_least_recently_used():

@@ -36,9 +36,20 @@ def cosine_distance(query: torch.Tensor, bank: torch.Tensor) -> float:
     return float(1.0 - (a @ b) / (a.norm() * b.norm()).clamp_min(1e-12))
 
 
+@dataclass(frozen=True)
+class Published:
+    """What inference sees of a head: a frozen copy of its decoder, bank and usability at publication."""
+
+    decoder: UNetDecoder
+    bank: torch.Tensor
+    usable: bool
+
+
 @dataclass
 class Head:
-    """One ensemble member: its decoder, optimiser, bank of training-frame embeddings and flags."""
+    """One ensemble member: its decoder under training, optimiser, bank of training-frame embeddings and
+    flags, and the version published for inference (None until its first training cycle has been
+    published, except for pretrained heads)."""
 
     id: int
     decoder: UNetDecoder
@@ -46,9 +57,16 @@ class Head:
     bank: torch.Tensor = field(default_factory=lambda: torch.zeros(0, 1280))
     usable: bool = False
     last_used: float = 0.0
+    published: Published | None = None
 
     def remember(self, embeddings: torch.Tensor, bank_size: int) -> None:
         self.bank = torch.cat([self.bank, embeddings.detach().cpu()])[-bank_size:]
+
+    def snapshot(self) -> Published:
+        """A copy of the head as it stands, for publication once its training time has passed."""
+        decoder = copy.deepcopy(self.decoder).eval()
+        decoder.requires_grad_(False)
+        return Published(decoder, self.bank.clone(), self.usable)
 
 
 class Ensemble:
@@ -60,18 +78,25 @@ class Ensemble:
         self.next_id = 0
 
     def add(self, decoder: UNetDecoder, bank: torch.Tensor | None = None, usable: bool = False,
-            now: float = 0.0) -> Head:
-        """A new head around ``decoder`` (dropping the least recently used one at capacity)."""
+            now: float = 0.0, publish: bool = False) -> Head:
+        """A new head around ``decoder`` (dropping the least recently used one at capacity); ``publish``
+        makes it available to inference at once (a pretrained head)."""
         if len(self.heads) >= self.config.capacity:
             self.heads.remove(min(self.heads, key=lambda h: h.last_used))
         head = Head(self.next_id, decoder, torch.optim.Adam(decoder.parameters(), lr=self.config.lr),
                     bank if bank is not None else torch.zeros(0, 1280), usable, now)
+        if publish:
+            head.published = head.snapshot()
         self.next_id += 1
         self.heads.append(head)
         return head
 
     def distances(self, query: torch.Tensor) -> list[float]:
+        """Cosine distance of the query to each head's training bank, in head order."""
         return [cosine_distance(query, h.bank) for h in self.heads]
+
+    def get(self, head_id: int) -> Head | None:
+        return next((h for h in self.heads if h.id == head_id), None)
 
     def for_training(self, val_embeddings: torch.Tensor, now: float) -> tuple[Head, bool]:
         """The head to train on a buffer, and whether it was just created."""
@@ -86,13 +111,14 @@ class Ensemble:
         return best, False
 
     def for_inference(self, recent_embeddings: torch.Tensor, now: float) -> Head | None:
-        """The head that should serve, or None for the LiDAR fallback."""
-        if not self.heads:
+        """The head that should serve (its published version), or None for the LiDAR fallback."""
+        live = [h for h in self.heads if h.published is not None]
+        if not live:
             return None
-        d = self.distances(recent_embeddings)
+        d = [cosine_distance(recent_embeddings, h.published.bank) for h in live]
         i = min(range(len(d)), key=d.__getitem__)
-        head = self.heads[i]
-        if d[i] < self.config.cd_lidar and head.usable:
+        head = live[i]
+        if d[i] < self.config.cd_lidar and head.published.usable:
             head.last_used = now
             return head
         return None

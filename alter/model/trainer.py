@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from alter.model.device import autocast, resolve_precision
 from alter.model.encoder import FrozenEncoder, normalise
 from alter.model.ensemble import Head
 from alter.model.loss import masked_mfb_mse, mfb_weights
@@ -24,6 +25,15 @@ class TrainConfig:
     train_seconds: float | None = None
     """Real-time mode: train for this many wall seconds instead of a step count."""
     l_usable: float = 6.0
+    precision: str = "auto"
+    """'auto' (bf16 autocast where the hardware is native at it), 'fp32' or 'bf16'."""
+
+    def __post_init__(self) -> None:
+        if self.steps_per_cycle < 0:
+            raise ValueError(f"steps_per_cycle must be >= 0, got {self.steps_per_cycle}")
+        if self.train_seconds is not None and self.train_seconds < 0:
+            raise ValueError(f"train_seconds must be >= 0 or None, got {self.train_seconds}")
+        resolve_precision(self.precision, torch.device("cpu"))
 
 
 @dataclass
@@ -39,7 +49,8 @@ class EncodedFrame:
 @torch.no_grad()
 def encode(encoder: FrozenEncoder, images: np.ndarray) -> tuple[list[torch.Tensor], torch.Tensor]:
     """(B,H,W,3) uint8 top-half crops -> batched features and (B,1280) embeddings."""
-    x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2)
+    device = next(encoder.parameters()).device
+    x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).to(device)
     feats = encoder(normalise(x))
     return feats, FrozenEncoder.embedding(feats[-1])
 
@@ -53,6 +64,7 @@ def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> lis
     """Train ``head`` on labelled frames for the cycle's budget; returns the loss of every step."""
     feats, target = _stack(frames)
     weights = mfb_weights(target)
+    device = target.device
     head.decoder.train()
     losses: list[float] = []
     start = time.perf_counter()
@@ -62,7 +74,9 @@ def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> lis
         if cfg.train_seconds is not None and time.perf_counter() - start >= cfg.train_seconds:
             break
         head.optimizer.zero_grad()
-        loss = masked_mfb_mse(head.decoder(feats)[:, 0], target, weights)
+        with autocast(cfg.precision, device):
+            pred = head.decoder(feats)[:, 0]
+        loss = masked_mfb_mse(pred.float(), target, weights)
         loss.backward()
         head.optimizer.step()
         losses.append(loss.item())
@@ -70,15 +84,17 @@ def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> lis
 
 
 @torch.no_grad()
-def evaluate(head: Head, frames: list[EncodedFrame]) -> float:
+def evaluate(head: Head, frames: list[EncodedFrame], precision: str = "fp32") -> float:
     """The training loss of ``head`` (eval mode) on labelled frames."""
     feats, target = _stack(frames)
     head.decoder.eval()
-    return float(masked_mfb_mse(head.decoder(feats)[:, 0], target))
+    with autocast(precision, target.device):
+        pred = head.decoder(feats)[:, 0]
+    return float(masked_mfb_mse(pred.float(), target))
 
 
 def update_usable(head: Head, recent: list[EncodedFrame], cfg: TrainConfig) -> float:
     """Mark the head usable when its loss on the recent labelled frames is under L_usable; returns the loss."""
-    loss = evaluate(head, recent)
+    loss = evaluate(head, recent, cfg.precision)
     head.usable = loss < cfg.l_usable
     return loss

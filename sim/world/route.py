@@ -46,6 +46,11 @@ class RouteSpec:
     def length_m(self) -> float:
         return float(sum(s.length_m for s in self.segments))
 
+    def segment_index_at(self, s_m: float) -> int:
+        """Index of the segment that route position ``s_m`` (metres) lies in (the last beyond the end)."""
+        ends = np.cumsum([seg.length_m for seg in self.segments])
+        return int(min(np.searchsorted(ends, s_m, side="right"), len(self.segments) - 1))
+
 
 @dataclass(frozen=True)
 class Trail:

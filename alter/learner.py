@@ -1,0 +1,161 @@
+"""ALTER's online learning and inference selection, in simulated (log) time.
+
+Labelled frames fill 10 s buffers; each buffer trains the head chosen by embedding similarity (or a new
+copy of the closest one); the trained head is published to inference only ``publish_latency_s`` later
+(the real system trains for 10 s). Per frame, the head closest to the mean embedding of the last 10 frames
+serves if it is near enough and usable, else the LiDAR-only view does. The variants of the paper's ablation
+are flags: no adaptation (pretrained heads, never trained) and no model selection (one head, always
+trained, always used).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from alter.frames import CameraImage
+from alter.model.buffers import BufferBuilder, BufferConfig
+from alter.model.decoder import DEFAULT_WIDTHS, UNetDecoder
+from alter.model.device import autocast
+from alter.model.ensemble import Ensemble, EnsembleConfig, Head, Published
+from alter.model.frame_cache import FrameCache
+from alter.model.trainer import EncodedFrame, TrainConfig, train_cycle, update_usable
+
+LIDAR = "lidar"
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Everything that shapes ALTER's learning; the paper's values by default."""
+
+    train: TrainConfig = field(default_factory=TrainConfig)
+    ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
+    buffers: BufferConfig = field(default_factory=BufferConfig)
+    decoder_widths: tuple[int, int, int, int] = DEFAULT_WIDTHS
+    publish_latency_s: float = 10.0
+    """A head trained on a buffer serves only this long (simulated s) after the buffer was ready."""
+    inference_frames: int = 10
+    usable_window_s: float = 20.0
+    adapt: bool = True
+    model_selection: bool = True
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A per-pixel cost (rows, W) float32 in [0, 10] of an image's top part (NaN: no prediction) and where
+    it came from: ``"head N"``, ``"lidar"`` or another method's name."""
+
+    t: float
+    cost: np.ndarray
+    source: str
+
+    @property
+    def head_id(self) -> int | None:
+        return int(self.source.split()[1]) if self.source.startswith("head ") else None
+
+
+@dataclass
+class CycleRecord:
+    """What one training cycle did (for reports and tests)."""
+
+    t_ready: float
+    head_id: int
+    new_head: bool
+    distances: list[float]
+    """Cosine distance of the validation frames to each head's bank, before selection."""
+    losses: list[float]
+    usable_loss: float
+    publish_at: float
+
+
+class AlterLearner:
+    """The ensemble, its buffers and its clock. Feed ``add_label`` with labels as they become ready and
+    call ``predict`` for every incoming frame; both take the current simulated time."""
+
+    def __init__(self, cache: FrameCache, config: LearnerConfig = LearnerConfig(),
+                 pretrained: list[Head] | None = None) -> None:
+        self.cache, self.config = cache, config
+        self.ensemble = Ensemble(config.ensemble)
+        for h in pretrained or []:
+            decoder = UNetDecoder(config.decoder_widths).to(cache.device)
+            decoder.load_state_dict(h.decoder.state_dict())
+            self.ensemble.add(decoder, h.bank.clone(), usable=h.usable, publish=True)
+        self.buffers = BufferBuilder(config.buffers, np.random.default_rng([config.seed, 11]))
+        self.recent: deque[EncodedFrame] = deque()
+        self.window: deque[torch.Tensor] = deque(maxlen=config.inference_frames)
+        self.pending: list[tuple[float, Head, Published]] = []
+        self.cycles: list[CycleRecord] = []
+
+    # --- learning -------------------------------------------------------------------------------------
+
+    def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> CycleRecord | None:
+        """A label for an earlier image became ready at ``now``; trains when it completes a buffer."""
+        if not self.config.adapt:
+            return None
+        frame = self.cache.labelled(image, cost)
+        self.recent.append(frame)
+        while self.recent and self.recent[0].t < frame.t - self.config.usable_window_s:
+            self.recent.popleft()
+        buffer = self.buffers.add(frame, now)
+        if buffer is None or not buffer.train:
+            return None
+        val = torch.stack([f.embedding for f in buffer.selection_val]).cpu()
+        distances = self.ensemble.distances(val)
+        head, new = self._head_for(val, now)
+        losses = train_cycle(head, buffer.train, self.config.train)
+        head.remember(torch.stack([f.embedding for f in buffer.train]), self.config.ensemble.bank_size)
+        usable_loss = update_usable(head, list(self.recent), self.config.train)
+        publish_at = now + self.config.publish_latency_s
+        self.pending.append((publish_at, head, head.snapshot()))
+        record = CycleRecord(now, head.id, new, distances, losses, usable_loss, publish_at)
+        self.cycles.append(record)
+        return record
+
+    def _head_for(self, val: torch.Tensor, now: float) -> tuple[Head, bool]:
+        if not self.ensemble.heads:
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(self.config.seed)
+                decoder = UNetDecoder(self.config.decoder_widths).to(self.cache.device)
+            return self.ensemble.add(decoder, now=now), True
+        if not self.config.model_selection:
+            self.ensemble.heads[0].last_used = now
+            return self.ensemble.heads[0], False
+        return self.ensemble.for_training(val, now)
+
+    def _publish_due(self, now: float) -> None:
+        due = [p for p in self.pending if p[0] <= now]
+        self.pending = [p for p in self.pending if p[0] > now]
+        for _, head, snap in due:
+            if head in self.ensemble.heads:
+                head.published = snap
+
+    # --- inference ------------------------------------------------------------------------------------
+
+    def select(self, image: CameraImage, now: float) -> Head | None:
+        """The head that serves this frame (None: LiDAR), updating the window of recent embeddings."""
+        self._publish_due(now)
+        frame = self.cache.encode(image)
+        self.window.append(frame.embedding.cpu())
+        if not self.config.model_selection:
+            head = self.ensemble.heads[0] if self.ensemble.heads else None
+            return head if head is not None and head.published is not None else None
+        return self.ensemble.for_inference(torch.stack(list(self.window)), now)
+
+    @torch.no_grad()
+    def predict(self, image: CameraImage, now: float, lidar_view: Callable[[], np.ndarray]) -> Prediction:
+        """Cost of the image's top part from the selected head, or ``lidar_view()`` on fallback."""
+        head = self.select(image, now)
+        if head is None:
+            return Prediction(image.t, lidar_view(), LIDAR)
+        frame = self.cache.encode(image)
+        with autocast(self.config.train.precision, self.cache.device):
+            out = head.published.decoder.predict([f[None] for f in frame.feats])[0]
+        w, h = image.size
+        rows = int(round(h * self.cache.input.top_fraction))
+        cost = self.cache.input.to_image(out.float().cpu().numpy(), rows, w)
+        return Prediction(image.t, np.clip(cost, 0.0, 10.0).astype(np.float32), f"head {head.id}")

@@ -1,0 +1,87 @@
+"""The frozen encoder runs once per frame: ``FrameCache`` crops and resizes each image to the model's input,
+encodes it, and keeps the features and embedding by image time for inference, labels and training. Several
+learners (ALTER and its variants) can share one cache, so a frame is encoded once whoever asks."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import torch
+
+from alter.frames import CameraImage
+from alter.model.encoder import FrozenEncoder
+from alter.model.trainer import EncodedFrame, encode
+
+
+@dataclass(frozen=True)
+class ModelInput:
+    """The model sees the top ``top_fraction`` of the image resized to ``width`` x ``height`` pixels (the
+    paper: the top half of 512x384). The cropped height and the width must be multiples of 32."""
+
+    width: int = 512
+    height: int = 384
+    top_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.width % 32 or self.rows % 32 or self.rows <= 0:
+            raise ValueError(f"model input {self.width}x{self.rows} (top {self.top_fraction:.2f} of "
+                             f"{self.width}x{self.height}) must be a positive multiple of 32 both ways")
+
+    @property
+    def rows(self) -> int:
+        return int(round(self.height * self.top_fraction))
+
+    def crop(self, image: np.ndarray) -> np.ndarray:
+        """(H,W,3) uint8 image -> (rows, width, 3) model input."""
+        if image.shape[:2] != (self.height, self.width):
+            image = cv2.resize(image, (self.width, self.height), interpolation=cv2.INTER_AREA)
+        return image[: self.rows]
+
+    def to_model(self, label: np.ndarray) -> np.ndarray:
+        """A label or prediction at the image's top-part resolution -> the model's (nearest, keeps NaN)."""
+        if label.shape == (self.rows, self.width):
+            return label
+        return cv2.resize(label, (self.width, self.rows), interpolation=cv2.INTER_NEAREST)
+
+    def to_image(self, cost: np.ndarray, rows: int, width: int) -> np.ndarray:
+        """A model-resolution cost map -> the image's top-part resolution (bilinear)."""
+        if cost.shape == (rows, width):
+            return cost
+        return cv2.resize(cost, (width, rows), interpolation=cv2.INTER_LINEAR)
+
+
+class FrameCache:
+    """Encoded frames by image time, the newest ``capacity`` kept."""
+
+    def __init__(self, encoder: FrozenEncoder, model_input: ModelInput = ModelInput(), capacity: int = 96) -> None:
+        self.encoder, self.input, self.capacity = encoder, model_input, capacity
+        self._frames: OrderedDict[float, EncodedFrame] = OrderedDict()
+
+    @property
+    def device(self) -> torch.device:
+        return next(self.encoder.parameters()).device
+
+    def encode(self, image: CameraImage) -> EncodedFrame:
+        """The frame of this image, encoding it on first sight."""
+        frame = self._frames.get(image.t)
+        if frame is None:
+            feats, emb = encode(self.encoder, self.input.crop(image.image)[None])
+            frame = EncodedFrame(image.t, [f[0] for f in feats], emb[0])
+            self._frames[image.t] = frame
+            while len(self._frames) > self.capacity:
+                self._frames.popitem(last=False)
+        return frame
+
+    def get(self, t: float) -> EncodedFrame | None:
+        return self._frames.get(t)
+
+    def labelled(self, image: CameraImage, cost: np.ndarray) -> EncodedFrame:
+        """The frame of ``image`` with its label (cost (rows, W) at image resolution, NaN unlabelled)
+        attached at the model's resolution; a copy, so learners sharing the cache never see each other's
+        state."""
+        frame = self.encode(image)
+        label = torch.from_numpy(np.ascontiguousarray(self.input.to_model(cost), np.float32)).to(self.device)
+        return EncodedFrame(frame.t, frame.feats, frame.embedding, label)

@@ -1,0 +1,66 @@
+"""ALTER end to end on a sensor log: one near-to-far labeler feeding any number of learners (ALTER, its
+ablations, the Adaptive SVM), all handed the same frames. The LiDAR-only view of a frame is ray cast at
+most once, and only when some learner falls back to it."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from alter.frames import CameraImage, LidarSweep, PoseStamped
+from alter.labels import ImageLabel, NearToFarLabeler
+from alter.learner import Prediction
+
+
+class Learner(Protocol):
+    """What the pipeline needs of a learning method."""
+
+    def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> object: ...
+
+    def predict(self, image: CameraImage, now: float, lidar_view) -> Prediction: ...
+
+
+class AlterPipeline:
+    """Feed odometry, sweeps and images in time order; ``add_image`` returns every learner's prediction."""
+
+    def __init__(self, labeler: NearToFarLabeler, learners: dict[str, Learner]) -> None:
+        self.labeler, self.learners = labeler, learners
+        self.now = -np.inf
+        self.labels: list[tuple[CameraImage, ImageLabel]] = []
+        """Labels that became ready since the last ``take_labels`` (for scoring the labels themselves)."""
+
+    def _clock(self, t: float) -> None:
+        if t < self.now - 1e-9:
+            raise ValueError(f"time went backwards: {t:.3f} s after {self.now:.3f} s")
+        self.now = max(self.now, t)
+
+    def add_pose(self, pose: PoseStamped) -> None:
+        self._clock(pose.t)
+        self.labeler.add_pose(pose)
+
+    def add_sweep(self, sweep: LidarSweep) -> None:
+        """Insert a sweep, then hand every label that became ready to every learner."""
+        self._clock(sweep.t_end)
+        self.labeler.add_sweep(sweep)
+        for image, label in self.labeler.ready():
+            self.labels.append((image, label))
+            for learner in self.learners.values():
+                learner.add_label(image, label.cost, self.now)
+
+    def add_image(self, image: CameraImage) -> dict[str, Prediction]:
+        """Queue the image for labelling and return each learner's prediction for it."""
+        self._clock(image.t)
+        self.labeler.add_image(image)
+        view: list[np.ndarray] = []
+
+        def lidar_view() -> np.ndarray:
+            if not view:
+                view.append(self.labeler.lidar_only(image).cost)
+            return view[0]
+
+        return {name: learner.predict(image, self.now, lidar_view) for name, learner in self.learners.items()}
+
+    def take_labels(self) -> list[tuple[CameraImage, ImageLabel]]:
+        out, self.labels = self.labels, []
+        return out

@@ -1,0 +1,65 @@
+"""The closed loop at its simplest: drive a world in simulated time and hand every measurement to ALTER's
+pipeline (one labeler, several learners), keeping each frame's truth and predictions for scoring. Only what a
+vehicle log holds crosses into ``alter`` (see ``adapters``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from alter.frames import CameraImage
+from alter.labels import ImageLabel, NearToFarLabeler
+from alter.learner import Prediction
+from alter.pipeline import AlterPipeline, Learner
+from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
+from sim.drive import Drive, DriveSpec
+from sim.sensors.lidar import LidarScan
+from sim.sensors.odometry import OdometrySample
+from sim.truth import FrameTruth
+from sim.world.world import World
+
+
+@dataclass(frozen=True)
+class FrameRecord:
+    """One camera frame of a drive: the image, its truth, every learner's prediction, and where it was
+    taken (route position, metres; segment index)."""
+
+    image: CameraImage
+    truth: FrameTruth | None
+    predictions: dict[str, Prediction]
+    route_m: float
+    segment: int
+
+
+@dataclass
+class DriveResult:
+    frames: list[FrameRecord]
+    labels: list[tuple[CameraImage, ImageLabel]]
+    """Every near-to-far label produced, with its image."""
+    pipeline: AlterPipeline
+
+
+def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
+              on_frame: Callable[[FrameRecord], None] | None = None) -> DriveResult:
+    """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream."""
+    drive = Drive(world, spec)
+    pipe = AlterPipeline(NearToFarLabeler(lidar_extrinsic(drive.sim)), learners)
+    frames, labels = [], []
+    try:
+        for m in drive.run(seconds):
+            if isinstance(m, OdometrySample):
+                pipe.add_pose(to_pose(m))
+            elif isinstance(m, LidarScan):
+                pipe.add_sweep(to_sweep(m))
+                labels.extend(pipe.take_labels())
+            else:
+                image = to_image(m.frame)
+                s = drive.route_position_m
+                record = FrameRecord(image, m.truth, pipe.add_image(image), s,
+                                     world.spec.route.segment_index_at(s))
+                frames.append(record)
+                if on_frame is not None:
+                    on_frame(record)
+    finally:
+        drive.close()
+    return DriveResult(frames, labels, pipe)
