@@ -208,7 +208,12 @@ def bench_labels(quick: bool = False) -> dict:
 
 def run_bench(what: str, json_path: Path | None, quick: bool = False) -> int:
     """Run a benchmark, print its JSON and optionally write it to ``json_path``."""
-    figures = {"sim": bench_sim, "labels": bench_labels}[what](quick=quick)
+    if what == "learn":
+        from scenarios.bench_learn import bench_learn
+
+        figures = bench_learn(quick=quick)
+    else:
+        figures = {"sim": bench_sim, "labels": bench_labels}[what](quick=quick)
     text = json.dumps(figures, indent=2)
     print(text)
     if json_path is not None:

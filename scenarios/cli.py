@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     lab.add_argument("--seed", type=int, default=0)
     lab.set_defaults(func=_labels)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
-    b.add_argument("what", choices=["sim", "labels"])
+    b.add_argument("what", choices=["sim", "labels", "learn"])
     b.add_argument("--json", help="also write the figures to this file")
     b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
     b.set_defaults(func=_bench)

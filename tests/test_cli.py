@@ -39,6 +39,16 @@ def test_bench_sim_prints_every_figure(tmp_path, capsys):
 
 
 @pytest.mark.slow
+def test_bench_learn_prints_every_figure(tmp_path):
+    out = tmp_path / "learn.json"
+    assert main(["bench", "learn", "--quick", "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    for key in ("encoder_ms_per_frame", "train_step_ms_batch10", "infer_ms_per_frame", "cycle_wall_s",
+                "peak_rss_mb", "held_out_loss_bf16_training"):
+        assert isinstance(figures[key], int | float) and figures[key] > 0, key
+
+
+@pytest.mark.slow
 def test_default_route_is_driven_end_to_end_on_the_trail():
     from sim.drive import Drive, DriveSpec
     from sim.world.world import World, WorldSpec
