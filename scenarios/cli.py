@@ -30,6 +30,34 @@ def _labels(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from scenarios.runner import run_scenario
+    from scenarios.schema import load_scenario, resolve_scenario_path
+
+    sc = load_scenario(args.scenario, seed=args.seed)
+    out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
+    print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
+          flush=True)
+    metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet)
+    from scenarios.report import table_md
+
+    print(table_md(sc, metrics))
+    print(f"run: real-time factor {metrics['realtime_factor']:.2f}; report at {out / 'report.md'}", flush=True)
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    from scenarios.schema import CATALOG, load_scenario
+
+    for path in sorted(CATALOG.glob("*.yaml")):
+        sc = load_scenario(path)
+        route = " -> ".join(f"{s.biome}{s.sequence}" for s in sc.route)
+        faults = f", {len(sc.faults)} fault(s)" if sc.faults else ""
+        print(f"{sc.name:20s} {sc.seconds:4.0f} s  {route:18s} pretrained on {', '.join(sc.pretrained) or '-'}"
+              f"{faults}")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
@@ -52,6 +80,14 @@ def build_parser() -> argparse.ArgumentParser:
     lab.add_argument("--out", default="out/labels", help="output directory")
     lab.add_argument("--seed", type=int, default=0)
     lab.set_defaults(func=_labels)
+    r = sub.add_parser("run", help="run a scenario (catalog name or YAML path) and write its report")
+    r.add_argument("scenario")
+    r.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    r.add_argument("--out", default=None, help="run directory (default out/runs/NAME-seedN)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=_run)
+    ls = sub.add_parser("list", help="the scenario catalog, one line each")
+    ls.set_defaults(func=_list)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
     b.add_argument("what", choices=["sim", "labels", "learn"])
     b.add_argument("--json", help="also write the figures to this file")

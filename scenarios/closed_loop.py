@@ -13,6 +13,7 @@ from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
 from sim.drive import Drive, DriveSpec
+from sim.faults.camera import CameraDropout, apply_camera_faults
 from sim.sensors.lidar import LidarScan
 from sim.sensors.odometry import OdometrySample
 from sim.truth import FrameTruth
@@ -40,11 +41,14 @@ class DriveResult:
 
 
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
-              on_frame: Callable[[FrameRecord], None] | None = None) -> DriveResult:
-    """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream."""
+              on_frame: Callable[[FrameRecord], None] | None = None,
+              camera_faults: list[CameraDropout] | None = None, labels_out: list | None = None) -> DriveResult:
+    """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
+    camera faults change the frames ALTER gets, never the truth. Labels are appended to ``labels_out`` (if
+    given) as they become ready."""
     drive = Drive(world, spec)
     pipe = AlterPipeline(NearToFarLabeler(lidar_extrinsic(drive.sim)), learners)
-    frames, labels = [], []
+    frames, labels = [], ([] if labels_out is None else labels_out)
     try:
         for m in drive.run(seconds):
             if isinstance(m, OdometrySample):
@@ -53,7 +57,7 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
                 pipe.add_sweep(to_sweep(m))
                 labels.extend(pipe.take_labels())
             else:
-                image = to_image(m.frame)
+                image = to_image(apply_camera_faults(camera_faults or [], m.frame))
                 s = drive.route_position_m
                 record = FrameRecord(image, m.truth, pipe.add_image(image), s,
                                      world.spec.route.segment_index_at(s))

@@ -1,0 +1,14 @@
+name: hill_seq2
+description: >-
+  Table I: hill sequence 2, 45 s of adaptation then 30 s evaluated, starting from a head pretrained on
+  both sequences of the forest biome.
+seed: 0
+route:
+  - {biome: hill, sequence: 2, length_m: 950}
+speed_mps: 12
+duration_s: 75
+camera: {width: 512, height: 384, hz: 1.4}
+evaluation:
+  - {start_s: 45, end_s: 75}
+pretrained: [forest_seq1, forest_seq2]
+methods: [alter, alter_no_ms, alter_no_adapt, lidar_only, adaptive_svm, ssl_labels]

@@ -1,0 +1,58 @@
+"""Pretrained starting heads, built on demand from the scenarios a run names and cached on disk under a hash
+of everything that shaped them (those scenarios, the model input, the learner settings, the code's schema
+version), so a second run reuses them."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from alter.learner import LearnerConfig
+from alter.model.checkpoint import VERSION, CheckpointError, load_heads, save_heads
+from alter.model.ensemble import Head
+from alter.model.frame_cache import FrameCache
+from alter.pretrain import pretrain
+from scenarios.closed_loop import run_drive
+from scenarios.schema import Scenario, load_scenario
+from scenarios.world_setup import drive_spec_for, world_for
+
+
+def cache_dir() -> Path:
+    """``$ALTER_SIM_CACHE`` or ``~/.cache/alter-sim``."""
+    return Path(os.environ.get("ALTER_SIM_CACHE", Path.home() / ".cache" / "alter-sim"))
+
+
+def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int]) -> str:
+    """A hash of the pretraining scenarios (as validated), the learner configuration and the input size."""
+    blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "learner": repr(config),
+                       "input": list(input_size), "checkpoint_version": VERSION}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
+                     log: Callable[[str], None] = print) -> list[Head]:
+    """Heads pretrained on the drives of the named scenarios (their whole duration), from the cache if
+    there, else built and cached."""
+    sources = [load_scenario(n) for n in names]
+    size = (cache.input.width, cache.input.height)
+    path = cache_dir() / "heads" / f"{'+'.join(s.name for s in sources)}-{heads_key(sources, config, size)}.pt"
+    if path.is_file():
+        try:
+            heads, _ = load_heads(path, config.decoder_widths, size)
+            log(f"pretrained heads: reusing {path}")
+            return heads
+        except CheckpointError as exc:
+            log(f"pretrained heads: {exc}; rebuilding")
+    sequences = []
+    for s in sources:
+        log(f"pretrained heads: driving '{s.name}' ({s.seconds:.0f} s) for its labels ...")
+        result = run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False))
+        sequences.append([(im, lab.cost) for im, lab in result.labels])
+    log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
+    heads = pretrain(sequences, cache, config)
+    save_heads(path, heads, config.decoder_widths, size, {"scenarios": names})
+    log(f"pretrained heads: {len(heads)} head(s) cached at {path}")
+    return heads

@@ -1,0 +1,166 @@
+"""A run directory: ``metrics.json``, ``report.md`` (the paper's table layout), ``miou_over_time.png``,
+``source_over_time.png`` (ALTER's source with the fault windows shaded, as the paper's Fig. 6) and
+``samples.png`` (image | truth | ALTER | LiDAR-only | labels)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from scenarios.preview import TRAV_RGB  # noqa: E402
+from scenarios.schema import Scenario  # noqa: E402
+
+LABELS = {"alter": "ALTER", "alter_no_ms": "ALTER w/o model selection", "alter_no_adapt": "ALTER w/o adaptation",
+          "lidar_only": "LiDAR-only", "adaptive_svm": "Adaptive SVM", "ssl_labels": "Self-supervised labels*"}
+COLOURS = {"alter": "C0", "alter_no_ms": "C1", "alter_no_adapt": "C2", "lidar_only": "C3", "adaptive_svm": "C4",
+           "ssl_labels": "C7"}
+
+
+def _fmt(x) -> str:
+    return "-" if x is None else f"{x:.3f}"
+
+
+def table_md(sc: Scenario, metrics: dict) -> str:
+    rows = ["| Method | mIoU-10 | mIoU-H | mIoU-10 F15 | mIoU-H F15 | LiDAR fallback | first head (s) |",
+            "|---|---|---|---|---|---|---|"]
+    for m in sc.methods:
+        r = metrics["methods"][m]
+        rows.append(f"| {LABELS[m]} | {_fmt(r['miou_10'])} | {_fmt(r['miou_h'])} | {_fmt(r['miou_10_f15'])} | "
+                    f"{_fmt(r['miou_h_f15'])} | {_fmt(r['lidar_fallback_fraction'])} | "
+                    f"{_fmt(r.get('time_to_first_usable_head_s'))} |")
+    return "\n".join(rows)
+
+
+def write_report(out: Path, sc: Scenario, metrics: dict, scoring) -> None:
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    _plot_miou(out / "miou_over_time.png", sc, scoring.timeline)
+    _plot_sources(out / "source_over_time.png", sc, scoring.timeline)
+    _plot_samples(out / "samples.png", sc, scoring.samples)
+    by_range = {m: metrics["methods"][m]["miou_by_range"].values() for m in sc.methods}
+    ranges = "\n".join(f"| {LABELS[m]} | " + " | ".join(_fmt(v) for v in by_range[m]) + " |" for m in sc.methods)
+    bins = " | ".join(next(iter(metrics["methods"].values()))["miou_by_range"])
+    windows = ", ".join(f"{w.start_s:g}-{w.end_s:g} s" for w in sc.evaluation)
+    faults = ", ".join(f"{f.type} {f.start_s:g}-{f.end_s:g} s" for f in sc.faults) or "none"
+    text = f"""# {sc.name}
+
+{sc.description}
+
+Seed {sc.seed}; route {' -> '.join(f"{s.biome} seq {s.sequence} ({s.length_m:g} m)" for s in sc.route)} at
+{sc.speed_mps:g} m/s; camera {sc.camera.width}x{sc.camera.height} at {sc.camera.hz:g} Hz; evaluated {windows};
+faults: {faults}; pretrained on: {', '.join(sc.pretrained) or 'nothing (a fresh head)'}; training budget
+{sc.training.steps_per_cycle} steps per cycle.
+
+Simulated {metrics['sim_s']:.1f} s in {metrics['wall_s']:.0f} s of wall time (real-time factor of the loop
+{metrics['realtime_factor']:.2f}).
+
+{table_md(sc, metrics)}
+
+\\* the near-to-far labels themselves (they use future data), scored on their own labelled pixels.
+F15: the first 15 s after entering each route segment. mIoU-10: beyond 10 m where every method predicts.
+
+mIoU by range (each method's own predicted pixels):
+
+| Method | {bins} |
+|---|{'---|' * len(next(iter(metrics['methods'].values()))['miou_by_range'])}
+{ranges}
+
+![mIoU over time](miou_over_time.png)
+
+![ALTER's source over time](source_over_time.png)
+
+![samples](samples.png)
+"""
+    (out / "report.md").write_text(text)
+
+
+def _shade(ax, sc: Scenario) -> None:
+    for i, f in enumerate(sc.faults):
+        ax.axvspan(f.start_s, f.end_s, color="k", alpha=0.12, label="camera dropout" if i == 0 else None)
+    for i, w in enumerate(sc.evaluation):
+        ax.axvspan(w.start_s, w.end_s, color="C2", alpha=0.06, label="evaluated" if i == 0 else None)
+
+
+def _plot_miou(path: Path, sc: Scenario, tl) -> None:
+    fig, ax = plt.subplots(figsize=(10, 4), dpi=90)
+    _shade(ax, sc)
+    t = np.array(tl.t)
+    for m, vals in tl.miou.items():
+        v = np.array([np.nan if x is None else x for x in vals], float)
+        k = 5
+        smooth = np.convolve(np.nan_to_num(v), np.ones(k), "same") / np.maximum(
+            np.convolve(np.isfinite(v).astype(float), np.ones(k), "same"), 1e-9)
+        ax.plot(t, smooth, color=COLOURS[m], label=LABELS[m], lw=1.6)
+    _segment_lines(ax, tl)
+    ax.set(xlabel="simulated time (s)", ylabel="frame mIoU-H (5-frame mean)", ylim=(0, 1), xlim=(0, sc.seconds))
+    ax.legend(fontsize=7, ncol=3, loc="lower left")
+    ax.set_title(f"{sc.name}: mIoU over time")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _segment_lines(ax, tl) -> None:
+    seg = np.array(tl.segment)
+    for i in np.nonzero(np.diff(seg))[0]:
+        ax.axvline(tl.t[i + 1], color="k", ls="--", lw=0.8)
+        ax.text(tl.t[i + 1], 0.98, f" segment {seg[i + 1]}", fontsize=7, va="top")
+
+
+def _plot_sources(path: Path, sc: Scenario, tl) -> None:
+    names = [m for m in tl.source]
+    fig, axes = plt.subplots(max(len(names), 1), 1, figsize=(10, 1.6 + 1.1 * len(names)), dpi=90, squeeze=False)
+    t = np.array(tl.t)
+    for ax, m in zip(axes[:, 0], names, strict=False):
+        src = tl.source[m]
+        levels = sorted({s for s in src}, key=lambda s: (s != "lidar", s))
+        y = np.array([levels.index(s) for s in src])
+        _shade(ax, sc)
+        ax.step(t, y, where="post", color=COLOURS[m])
+        ax.scatter(t, y, s=6, color=COLOURS[m])
+        ax.set_yticks(range(len(levels)), [s.replace("lidar", "LiDAR") for s in levels], fontsize=7)
+        ax.set_ylim(-0.5, len(levels) - 0.5)
+        ax.set_xlim(0, sc.seconds)
+        ax.set_ylabel(LABELS[m], fontsize=7)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    axes[0, 0].set_title(f"{sc.name}: which model served each frame")
+    axes[-1, 0].set_xlabel("simulated time (s)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _cost_rgb(cost: np.ndarray) -> np.ndarray:
+    rgb = plt.get_cmap("RdYlGn_r")(np.nan_to_num(cost) / 10.0)[..., :3]
+    rgb[~np.isfinite(cost)] = 1.0
+    return rgb
+
+
+def _plot_samples(path: Path, sc: Scenario, samples: list[dict]) -> None:
+    cols = ["image", "truth"] + [m for m in ("alter", "lidar_only", "ssl_labels") if m in sc.methods]
+    n = max(len(samples), 1)
+    fig, axes = plt.subplots(n, len(cols), figsize=(3.4 * len(cols), 1.5 * n + 0.6), dpi=90, squeeze=False)
+    for r, s in enumerate(samples):
+        for c, col in enumerate(cols):
+            ax = axes[r, c]
+            ax.axis("off")
+            if col == "image":
+                ax.imshow(s["image"])
+                ax.set_title(f"t = {s['t']:.1f} s", fontsize=8)
+            elif col == "truth":
+                cls = s["truth"]
+                ax.imshow(np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8))
+                ax.set_title("truth", fontsize=8)
+            elif col in s["costs"]:
+                ax.imshow(_cost_rgb(s["costs"][col]))
+                ax.set_title(LABELS[col], fontsize=8)
+    fig.suptitle("image | truth (green low, yellow medium, red high) | predictions (cost 0 green .. 10 red, "
+                 "white none)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

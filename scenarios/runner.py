@@ -1,0 +1,188 @@
+"""``alter-sim run``: one scenario, every method on the same drive, scored against truth, written as a run
+directory (metrics.json, report.md, plots, sample frames). The directory appears only when the run has
+finished: it is written under a temporary name and renamed into place."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import platform
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from alter.adaptive_svm import AdaptiveSvm, SvmConfig
+from alter.learner import LIDAR, AlterLearner, LearnerConfig
+from alter.lidar_only import LidarOnly
+from alter.model.encoder import FrozenEncoder
+from alter.model.frame_cache import FrameCache, ModelInput
+from alter.model.trainer import TrainConfig
+from scenarios.closed_loop import FrameRecord, run_drive
+from scenarios.metrics import Scorer, frame_miou
+from scenarios.pretrained import pretrained_heads
+from scenarios.schema import Scenario
+from scenarios.world_setup import camera_faults_for, drive_spec_for, world_for
+
+ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
+F15_S = 15.0
+
+
+def learner_config(sc: Scenario) -> LearnerConfig:
+    t = sc.training
+    return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
+                                           precision=t.precision), seed=sc.seed)
+
+
+def build_learners(sc: Scenario, cache: FrameCache, log=print) -> dict:
+    """One learner per method of the scenario (the labels themselves need none)."""
+    cfg = learner_config(sc)
+    heads = pretrained_heads(sc.pretrained, cache, cfg, log) if sc.pretrained else None
+    make = {"alter": lambda: AlterLearner(cache, cfg, heads),
+            "alter_no_ms": lambda: AlterLearner(cache, dataclasses.replace(cfg, model_selection=False), heads),
+            "alter_no_adapt": lambda: AlterLearner(cache, dataclasses.replace(cfg, adapt=False), heads),
+            "lidar_only": LidarOnly,
+            "adaptive_svm": lambda: AdaptiveSvm(SvmConfig(seed=sc.seed))}
+    return {m: make[m]() for m in sc.methods if m != "ssl_labels"}
+
+
+@dataclass
+class Timeline:
+    """What the report plots: per frame, time, segment, each method's mIoU and ALTER-family sources."""
+
+    t: list[float] = field(default_factory=list)
+    segment: list[int] = field(default_factory=list)
+    miou: dict[str, list[float | None]] = field(default_factory=dict)
+    source: dict[str, list[str]] = field(default_factory=dict)
+
+
+class RunScoring:
+    """Scores frames as they come (and the labels when they arrive), keeps the timeline and samples."""
+
+    def __init__(self, sc: Scenario, n_samples: int = 4) -> None:
+        self.sc = sc
+        self.scorer = Scorer(list(sc.methods))
+        self.timeline = Timeline()
+        self.entry: dict[int, float] = {}
+        self.pending: dict[float, tuple] = {}
+        self.samples: list[dict] = []
+        self.sample_times = self._sample_times(n_samples)
+        self.first_head: dict[str, float | None] = {m: None for m in sc.methods if m in ALTER_FAMILY}
+
+    def _sample_times(self, n: int) -> list[float]:
+        w = self.sc.evaluation
+        return list(np.linspace(w[0].start_s + 1.0, w[-1].end_s - 6.0, n))
+
+    def evaluated(self, t: float) -> bool:
+        return any(w.start_s <= t < w.end_s for w in self.sc.evaluation)
+
+    def on_frame(self, f: FrameRecord) -> None:
+        t = f.image.t
+        self.entry.setdefault(f.segment, t)
+        in_f15 = t - self.entry[f.segment] < F15_S
+        tl = self.timeline
+        tl.t.append(t)
+        tl.segment.append(f.segment)
+        for m, p in f.predictions.items():
+            tl.miou.setdefault(m, []).append(frame_miou(p.cost, f.truth))
+            if m in self.first_head:
+                tl.source.setdefault(m, []).append(p.source)
+                if p.source != LIDAR and self.first_head[m] is None:
+                    self.first_head[m] = t
+        if not self.evaluated(t):
+            return
+        self.scorer.add(f.truth, {m: p.cost for m, p in f.predictions.items()}, in_f15,
+                        {m: p.source for m, p in f.predictions.items()})
+        rows = next(iter(f.predictions.values())).cost.shape[0]
+        keep = self.sample_times and abs(t - self.sample_times[0]) < 0.5 / self.sc.camera.hz + 1e-9
+        if keep:
+            self.sample_times.pop(0)
+            self.samples.append({"t": t, "image": f.image.image[:rows], "truth": f.truth.traversability[:rows],
+                                 "costs": {m: p.cost for m, p in f.predictions.items()}})
+        if "ssl_labels" in self.sc.methods:
+            self.pending[t] = (f.truth, in_f15)
+
+    def on_labels(self, labels) -> None:
+        """Near-to-far labels that became ready: score the evaluated ones as the ``ssl_labels`` method."""
+        for image, label in labels:
+            truth = self.pending.pop(image.t, None)
+            if truth is None:
+                continue
+            self.scorer.add(truth[0], {"ssl_labels": label.cost}, truth[1])
+            for s in self.samples:
+                if s["t"] == image.t:
+                    s["costs"]["ssl_labels"] = label.cost
+
+
+def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress: bool = True) -> dict:
+    """Run a validated scenario and write its run directory; returns the metrics."""
+    from scenarios.report import write_report
+
+    torch.manual_seed(sc.seed)
+    t_start = time.perf_counter()
+    log = tqdm.write if progress else (lambda s: None)
+    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
+    learners = build_learners(sc, cache, log)
+    scoring = RunScoring(sc)
+    bar = tqdm(total=round(sc.seconds, 1), unit="sim s", disable=not progress, desc=sc.name,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}] {postfix}")
+    world = world_for(sc)
+    wall0 = time.perf_counter()
+    labels: list = []
+    scored = [0]
+
+    def new_labels() -> list:
+        fresh = labels[scored[0]:]
+        scored[0] = len(labels)
+        return fresh
+
+    def on_frame(f: FrameRecord) -> None:
+        scoring.on_frame(f)
+        scoring.on_labels(new_labels())
+        bar.n = round(f.image.t, 1)
+        src = f.predictions["alter"].source if "alter" in f.predictions else "-"
+        bar.set_postfix_str(f"RTF {f.image.t / max(time.perf_counter() - wall0, 1e-9):.2f}, ALTER: {src}")
+
+    result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, camera_faults_for(sc),
+                       labels_out=labels)
+    scoring.on_labels(new_labels())
+    bar.close()
+    sim_s = result.frames[-1].image.t if result.frames else 0.0
+    wall = time.perf_counter() - t_start
+    drive_wall = time.perf_counter() - wall0
+    metrics = {"scenario": sc.model_dump(mode="json"), "scenario_file": scenario_file, "seed": sc.seed,
+               "sim_s": round(sim_s, 2), "wall_s": round(wall, 1),
+               "realtime_factor": round(sim_s / max(drive_wall, 1e-9), 3), "machine": platform.machine(),
+               "methods": scoring.scorer.summary()}
+    for m, t in scoring.first_head.items():
+        metrics["methods"][m]["time_to_first_usable_head_s"] = None if t is None else round(t, 2)
+    for m in ALTER_FAMILY:
+        if m in learners:
+            metrics["methods"][m]["heads_created"] = learners[m].ensemble.next_id
+            metrics["methods"][m]["cycles"] = [{"t": round(c.t_ready, 1), "head": c.head_id, "new": c.new_head,
+                                                "distances": [round(d, 3) for d in c.distances],
+                                                "usable_loss": round(c.usable_loss, 3)} for c in learners[m].cycles]
+    _write_atomically(out_dir, lambda tmp: write_report(tmp, sc, metrics, scoring))
+    return metrics
+
+
+def _write_atomically(out_dir: Path, write) -> None:
+    out_dir = Path(out_dir)
+    tmp = out_dir.with_name(f".{out_dir.name}.partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    try:
+        write(tmp)
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        tmp.rename(out_dir)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def metrics_json(metrics: dict) -> str:
+    return json.dumps(metrics, indent=2, sort_keys=False) + "\n"

@@ -1,0 +1,167 @@
+"""Scenario files: a typed, strict schema (pydantic) for what a run drives, which faults it scripts, which
+methods it compares and how it scores them. Every problem is reported as one line naming the file, the
+field and what is wrong (``ScenarioError``); nothing is written before a file has passed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from sim.world.biome import BiomeError, resolve_biome_path
+
+METHODS = ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels")
+CATALOG = Path(__file__).parent / "catalog"
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be run; the message names the file, the field and the problem."""
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class RouteSegment(Strict):
+    """A stretch of one biome: a bundled name or a biome YAML path, which recorded sequence of it (another
+    sequence is another world), and its length in metres."""
+
+    biome: str
+    sequence: int = Field(1, ge=1)
+    length_m: float = Field(gt=0)
+
+    @field_validator("biome")
+    @classmethod
+    def _biome_exists(cls, v: str) -> str:
+        try:
+            resolve_biome_path(v)
+        except BiomeError as exc:
+            raise ValueError(str(exc)) from None
+        return v
+
+
+class CameraSettings(Strict):
+    """Output image size (pixels) and frame rate (Hz)."""
+
+    width: int = Field(512, ge=64, le=2048)
+    height: int = Field(384, ge=64, le=2048)
+    hz: float = Field(1.4, gt=0, le=30)
+
+
+class LidarSettings(Strict):
+    rpm: float = Field(600.0, ge=300, le=1200)
+    range_noise_m: float = Field(0.03, ge=0, le=1)
+
+
+class CameraDropout(Strict):
+    """Black frames from ``start_s`` to ``end_s`` (simulated seconds), the paper's "View Drop"."""
+
+    type: Literal["camera_dropout"]
+    start_s: float = Field(ge=0)
+    end_s: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> CameraDropout:
+        if self.end_s <= self.start_s:
+            raise ValueError(f"end_s ({self.end_s}) must be after start_s ({self.start_s})")
+        return self
+
+
+class Window(Strict):
+    """An evaluation window in simulated seconds."""
+
+    start_s: float = Field(ge=0)
+    end_s: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Window:
+        if self.end_s <= self.start_s:
+            raise ValueError(f"end_s ({self.end_s}) must be after start_s ({self.start_s})")
+        return self
+
+
+class Training(Strict):
+    """The training budget per 10 s cycle: optimizer steps (deterministic) or, if set, wall seconds."""
+
+    steps_per_cycle: int = Field(30, ge=0, le=10_000)
+    train_seconds: float | None = Field(None, ge=0)
+    precision: Literal["auto", "fp32", "bf16"] = "auto"
+
+
+class Scenario(Strict):
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    description: str = ""
+    seed: int = 0
+    route: list[RouteSegment] = Field(min_length=1)
+    speed_mps: float = Field(12.0, gt=1, le=20)
+    duration_s: float | None = Field(None, gt=0)
+    """Simulated seconds to run; by default the route's length at the target speed."""
+    camera: CameraSettings = CameraSettings()
+    lidar: LidarSettings = LidarSettings()
+    faults: list[CameraDropout] = []
+    methods: list[Literal[METHODS]] = list(METHODS)
+    evaluation: list[Window] = Field(min_length=1)
+    pretrained: list[str] = []
+    """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
+    training: Training = Training()
+
+    @property
+    def seconds(self) -> float:
+        return self.duration_s if self.duration_s is not None else self.route_seconds
+
+    @property
+    def route_seconds(self) -> float:
+        """How long the route takes at the target speed (the 40 m lead-in is driven first)."""
+        return sum(s.length_m for s in self.route) / self.speed_mps
+
+    @model_validator(mode="after")
+    def _timeline(self) -> Scenario:
+        if self.duration_s is not None and self.duration_s > self.route_seconds + 1e-9:
+            raise ValueError(f"duration_s: {self.duration_s} s is longer than the route ({self.route_seconds:.1f} s "
+                             f"at {self.speed_mps} m/s)")
+        for kind, items in (("evaluation", self.evaluation), ("faults", self.faults)):
+            for i, w in enumerate(items):
+                if w.end_s > self.seconds + 1e-9:
+                    raise ValueError(f"{kind}[{i}]: ends at {w.end_s} s, after the run's {self.seconds:.1f} s")
+        drops = sorted(self.faults, key=lambda f: f.start_s)
+        for a, b in zip(drops, drops[1:], strict=False):
+            if b.start_s < a.end_s:
+                raise ValueError(f"faults: camera dropouts {a.start_s}-{a.end_s} s and {b.start_s}-{b.end_s} s overlap")
+        if len(set(self.methods)) != len(self.methods):
+            raise ValueError("methods: a method is listed twice")
+        return self
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A catalog name (``smoke``) or a path to a YAML file."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    return CATALOG / f"{name_or_path}.yaml"
+
+
+def _location(err: dict) -> str:
+    return ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-")) or "(top level)"
+
+
+def load_scenario(name_or_path: str | Path, seed: int | None = None) -> Scenario:
+    """Parse and validate a scenario; ``seed`` overrides the file's. Raises ScenarioError."""
+    path = resolve_scenario_path(name_or_path)
+    if not path.is_file():
+        names = ", ".join(sorted(p.stem for p in CATALOG.glob("*.yaml")))
+        raise ScenarioError(f"{path}: no such scenario file (catalog: {names})")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path}: expected a mapping of scenario fields, got {type(raw).__name__}")
+    if seed is not None:
+        raw["seed"] = seed
+    try:
+        return Scenario.model_validate(raw)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise ScenarioError(f"{path}: {_location(err)}: {err['msg']}") from None

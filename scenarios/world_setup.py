@@ -1,0 +1,41 @@
+"""From a validated scenario to the simulator's objects: the world (its seed set by the scenario seed and
+the route's biome sequences, so sequence 2 of a biome is another stretch of country than sequence 1) and
+the drive's sensors."""
+
+from __future__ import annotations
+
+import hashlib
+
+from scenarios.schema import Scenario
+from sim.drive import DriveSpec
+from sim.faults.camera import CameraDropout
+from sim.sensors.camera import CameraSpec
+from sim.sensors.lidar import LidarSpec
+from sim.vehicle.driver import DriverSpec
+from sim.world.route import RouteSpec, Segment
+from sim.world.world import World, WorldSpec
+
+
+def world_seed(sc: Scenario) -> int:
+    """A stable seed from the scenario seed and the route's (biome, sequence) pairs."""
+    key = f"{sc.seed}|" + "|".join(f"{s.biome}:{s.sequence}" for s in sc.route)
+    return int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
+
+
+def world_for(sc: Scenario) -> World:
+    route = RouteSpec(segments=tuple(Segment(s.biome, s.length_m) for s in sc.route))
+    return World(WorldSpec(route=route, seed=world_seed(sc)))
+
+
+def drive_spec_for(sc: Scenario, truth: bool = True) -> DriveSpec:
+    """Camera rendered at twice its output size (as the default 1024x750 -> 512x384), LiDAR and autopilot."""
+    c = sc.camera
+    camera = CameraSpec(native_width=2 * c.width, native_height=round(c.height * 750 / 384), width=c.width,
+                        height=c.height)
+    lidar = LidarSpec(rpm=sc.lidar.rpm, range_noise_m=sc.lidar.range_noise_m)
+    return DriveSpec(camera_hz=c.hz, camera=camera, lidar=lidar, driver=DriverSpec(target_speed_mps=sc.speed_mps),
+                     truth=truth, seed=sc.seed)
+
+
+def camera_faults_for(sc: Scenario) -> list[CameraDropout]:
+    return [CameraDropout(f.start_s, f.end_s) for f in sc.faults if f.type == "camera_dropout"]
