@@ -58,6 +58,17 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tables(args: argparse.Namespace) -> int:
+    from scenarios.tables import run_tables
+
+    if args.seeds < 1 or args.workers < 1:
+        raise ValueError("--seeds and --workers must be at least 1")
+    path = run_tables(args.seeds, args.workers, Path(args.out))
+    print(path.read_text())
+    print(f"tables: wrote {path}")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
@@ -88,6 +99,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_run)
     ls = sub.add_parser("list", help="the scenario catalog, one line each")
     ls.set_defaults(func=_list)
+    tb = sub.add_parser("tables", help="run the catalog over seeds and write the paper's Tables I-III")
+    tb.add_argument("--seeds", type=int, default=3)
+    tb.add_argument("--workers", type=int, default=1, help="local processes")
+    tb.add_argument("--out", default="out/tables")
+    tb.set_defaults(func=_tables)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
     b.add_argument("what", choices=["sim", "labels", "learn"])
     b.add_argument("--json", help="also write the figures to this file")

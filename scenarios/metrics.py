@@ -111,13 +111,12 @@ def _bin_name(lo: float, hi: float) -> str:
     return f">{int(lo)}m" if not np.isfinite(hi) else f"{int(lo)}-{int(hi)}m"
 
 
-def frame_miou(cost: np.ndarray, truth: FrameTruth) -> float | None:
-    """One frame's mIoU-H (for plots over time)."""
+def frame_miou(filled: np.ndarray, truth: FrameTruth) -> float | None:
+    """One frame's mIoU-H from a filled cost map (for plots over time)."""
     c = Confusion()
-    rows = cost.shape[0]
-    t = truth.traversability[:rows]
+    t = truth.traversability[: filled.shape[0]]
     ok = t != Traversability.IGNORE
-    c.add(t[ok], classes(fill_sparse(cost))[ok])
+    c.add(t[ok], classes(filled)[ok])
     return c.miou()
 
 
@@ -130,8 +129,9 @@ class Scorer:
         self.scores = {m: MethodScore() for m in methods}
 
     def add(self, truth: FrameTruth, costs: dict[str, np.ndarray], in_f15: bool,
-            sources: dict[str, str] | None = None) -> None:
-        """One frame: ``costs`` holds each method's (rows, W) cost (NaN: no prediction)."""
+            sources: dict[str, str] | None = None, filled: dict[str, np.ndarray] | None = None) -> None:
+        """One frame: ``costs`` holds each method's (rows, W) cost (NaN: no prediction); ``filled`` the
+        same maps after ``fill_sparse`` when the caller has them already."""
         rows = next(iter(costs.values())).shape[0]
         t_cls = truth.traversability[:rows]
         rng = truth.range_m[:rows]
@@ -147,11 +147,11 @@ class Scorer:
             s.lidar_frames += int(sources is not None and sources.get(m) == "lidar")
             m10 = common if m in self.compared else valid & (rng > 10.0) & (cls[m] != NONE)
             s.m10.add(t_cls[m10], cls[m][m10])
-            filled = classes(fill_sparse(c))
-            s.mh.add(t_cls[valid], filled[valid])
+            dense = classes(filled[m] if filled is not None and m in filled else fill_sparse(c))
+            s.mh.add(t_cls[valid], dense[valid])
             if in_f15:
                 s.m10_f15.add(t_cls[m10], cls[m][m10])
-                s.mh_f15.add(t_cls[valid], filled[valid])
+                s.mh_f15.add(t_cls[valid], dense[valid])
             own = valid & (cls[m] != NONE)
             for (lo, hi), conf in zip(RANGE_BINS, s.by_range, strict=True):
                 sel = own & (rng >= lo) & (rng < hi)

@@ -23,7 +23,7 @@ from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
-from scenarios.metrics import Scorer, frame_miou
+from scenarios.metrics import Scorer, fill_sparse, frame_miou
 from scenarios.pretrained import pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import camera_faults_for, drive_spec_for, world_for
@@ -87,8 +87,9 @@ class RunScoring:
         tl = self.timeline
         tl.t.append(t)
         tl.segment.append(f.segment)
+        filled = {m: fill_sparse(p.cost) for m, p in f.predictions.items()}
         for m, p in f.predictions.items():
-            tl.miou.setdefault(m, []).append(frame_miou(p.cost, f.truth))
+            tl.miou.setdefault(m, []).append(frame_miou(filled[m], f.truth))
             if m in self.first_head:
                 tl.source.setdefault(m, []).append(p.source)
                 if p.source != LIDAR and self.first_head[m] is None:
@@ -96,7 +97,7 @@ class RunScoring:
         if not self.evaluated(t):
             return
         self.scorer.add(f.truth, {m: p.cost for m, p in f.predictions.items()}, in_f15,
-                        {m: p.source for m, p in f.predictions.items()})
+                        {m: p.source for m, p in f.predictions.items()}, filled)
         rows = next(iter(f.predictions.values())).cost.shape[0]
         keep = self.sample_times and abs(t - self.sample_times[0]) < 0.5 / self.sc.camera.hz + 1e-9
         if keep:
