@@ -29,8 +29,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: setup
-	$(BIN)/alter-sim preview --biome forest --biome hill --seconds 20 --out out/demo
-	@echo "demo: previews are in out/demo/"
+	$(BIN)/alter-sim run smoke --out out/demo
+	@echo "demo: the report is out/demo/report.md (plots and sample frames beside it)"
 
 test: setup
 	$(BIN)/python -m pytest -q

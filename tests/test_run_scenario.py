@@ -1,0 +1,39 @@
+"""``alter-sim run`` on a tiny scenario: every method scored, every file of the run directory written."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import yaml
+
+from scenarios.cli import main
+
+TINY = {"name": "tiny", "seed": 2, "route": [{"biome": "forest", "length_m": 120}, {"biome": "hill", "length_m": 80}],
+        "speed_mps": 8, "duration_s": 20, "camera": {"width": 256, "height": 192, "hz": 1.4},
+        "faults": [{"type": "camera_dropout", "start_s": 12, "end_s": 15}],
+        "evaluation": [{"start_s": 6, "end_s": 20}], "training": {"steps_per_cycle": 5}}
+
+
+def test_tiny_scenario_writes_a_complete_report(tmp_path, capsys):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["seed"] == 2 and metrics["scenario"]["name"] == "tiny" and metrics["sim_s"] > 19
+    assert metrics["realtime_factor"] > 0 and metrics["wall_s"] > 0
+    for name in ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels"):
+        m = metrics["methods"][name]
+        for key in ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15", "iou_per_class", "miou_by_range",
+                    "lidar_fallback_fraction"):
+            assert key in m, (name, key)
+        assert 0.0 <= m["miou_h"] <= 1.0 and m["frames"] > 5
+    assert metrics["methods"]["lidar_only"]["lidar_fallback_fraction"] == 1.0
+    assert "time_to_first_usable_head_s" in metrics["methods"]["alter"]
+    report = (out / "report.md").read_text()
+    assert "| ALTER |" in report and "LiDAR-only" in report
+    for png in ("miou_over_time.png", "source_over_time.png", "samples.png"):
+        img = cv2.imread(str(out / png))
+        assert img is not None and img.std() > 5, png
+    assert "real-time factor" in capsys.readouterr().out
