@@ -56,10 +56,12 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str) -> str:
     return "+".join(names)
 
 
-def run_tables(seeds: int, workers: int, out: Path, log=print) -> Path:
-    """Run what is missing, then write ``tables.md`` and ``tables.json`` in ``out``."""
-    names = sorted({n for scen, _ in TABLES.values() for n in scen})
-    todo = [(n, s, out / "runs" / f"{n}-seed{s}") for n in names for s in range(seeds)]
+def run_tables(seeds: int, workers: int, out: Path, log=print, tables: dict | None = None) -> Path:
+    """Run what is missing, then write ``tables.md`` and ``tables.json`` in ``out``. ``tables`` maps a
+    title to (scenario names or paths, metric keys); the paper's three by default."""
+    tables = TABLES if tables is None else tables
+    names = sorted({n for scen, _ in tables.values() for n in scen})
+    todo = [(n, s, out / "runs" / f"{Path(n).stem}-seed{s}") for n in names for s in range(seeds)]
     missing = [t for t in todo if not (t[2] / "metrics.json").is_file()]
     log(f"tables: {len(todo) - len(missing)} of {len(todo)} runs done already, {len(missing)} to run on {workers} "
         f"process(es)")
@@ -72,17 +74,17 @@ def run_tables(seeds: int, workers: int, out: Path, log=print) -> Path:
         for i, f in enumerate(as_completed(futures), 1):
             f.result()
             log(f"tables: [{i}/{len(missing)}] {futures[f][0]} seed {futures[f][1]} done")
-    return write_tables(todo, out)
+    return write_tables(todo, out, tables)
 
 
-def write_tables(todo: list[tuple[str, int, Path]], out: Path) -> Path:
+def write_tables(todo: list[tuple[str, int, Path]], out: Path, tables: dict) -> Path:
     results: dict[str, list[dict]] = {}
     for name, _, d in todo:
         results.setdefault(name, []).append(json.loads((d / "metrics.json").read_text()))
     lines, data = [], {}
-    for title, (scenarios, metrics) in TABLES.items():
+    for title, (scenarios, metrics) in tables.items():
         methods = results[scenarios[0]][0]["scenario"]["methods"]
-        head = " | ".join(f"{s} {METRIC_NAMES[m]}" for s in scenarios for m in metrics)
+        head = " | ".join(f"{Path(s).stem} {METRIC_NAMES[m]}" for s in scenarios for m in metrics)
         lines += [f"## {title}", "", f"| Method | {head} |", "|---|" + "---|" * (len(scenarios) * len(metrics))]
         for method in methods:
             cells = []
