@@ -10,6 +10,8 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from tqdm import tqdm
+
 from alter.learner import LearnerConfig
 from alter.model.checkpoint import VERSION, CheckpointError, load_heads, save_heads
 from alter.model.ensemble import Head
@@ -33,7 +35,7 @@ def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[
 
 
 def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
-                     log: Callable[[str], None] = print) -> list[Head]:
+                     log: Callable[[str], None] = print, show_progress: bool = True) -> list[Head]:
     """Heads pretrained on the drives of the named scenarios (their whole duration), from the cache if
     there, else built and cached."""
     sources = [load_scenario(n) for n in names]
@@ -49,7 +51,13 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
     sequences = []
     for s in sources:
         log(f"pretrained heads: driving '{s.name}' ({s.seconds:.0f} s) for its labels ...")
-        result = run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False))
+        with tqdm(total=round(s.seconds, 1), unit="sim s", desc=f"  {s.name}", disable=not show_progress,
+                  bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}]") as bar:
+            def tick(f, bar=bar) -> None:
+                bar.n = round(f.image.t, 1)
+                bar.refresh()
+
+            result = run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick)
         sequences.append([(im, lab.cost) for im, lab in result.labels])
     log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
     heads = pretrain(sequences, cache, config)

@@ -38,10 +38,10 @@ def learner_config(sc: Scenario) -> LearnerConfig:
                                            precision=t.precision), seed=sc.seed)
 
 
-def build_learners(sc: Scenario, cache: FrameCache, log=print) -> dict:
+def build_learners(sc: Scenario, cache: FrameCache, log=print, progress: bool = True) -> dict:
     """One learner per method of the scenario (the labels themselves need none)."""
     cfg = learner_config(sc)
-    heads = pretrained_heads(sc.pretrained, cache, cfg, log) if sc.pretrained else None
+    heads = pretrained_heads(sc.pretrained, cache, cfg, log, progress) if sc.pretrained else None
     make = {"alter": lambda: AlterLearner(cache, cfg, heads),
             "alter_no_ms": lambda: AlterLearner(cache, dataclasses.replace(cfg, model_selection=False), heads),
             "alter_no_adapt": lambda: AlterLearner(cache, dataclasses.replace(cfg, adapt=False), heads),
@@ -127,7 +127,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
     t_start = time.perf_counter()
     log = tqdm.write if progress else (lambda s: None)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
-    learners = build_learners(sc, cache, log)
+    learners = build_learners(sc, cache, log, progress)
     scoring = RunScoring(sc)
     bar = tqdm(total=round(sc.seconds, 1), unit="sim s", disable=not progress, desc=sc.name,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}] {postfix}")
