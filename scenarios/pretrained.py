@@ -60,7 +60,10 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
             result = run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick)
         sequences.append([(im, lab.cost) for im, lab in result.labels])
     log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
-    heads = pretrain(sequences, cache, config)
+    heads = pretrain(sequences, cache, config, progress=lambda r: log(
+        f"  cycle {len(r.losses)} steps on head {r.head_id}{' (new)' if r.new_head else ''}: loss "
+        f"{r.losses[0] if r.losses else float('nan'):.2f} -> {r.losses[-1] if r.losses else float('nan'):.2f}, "
+        f"recent {r.usable_loss:.2f}"))
     save_heads(path, heads, config.decoder_widths, size, {"scenarios": names})
     log(f"pretrained heads: {len(heads)} head(s) cached at {path}")
     return heads
