@@ -27,21 +27,25 @@ class AlterPipeline:
     def __init__(self, labeler: NearToFarLabeler, learners: dict[str, Learner]) -> None:
         self.labeler, self.learners = labeler, learners
         self.now = -np.inf
+        self._last: dict[str, float] = {}
         self.labels: list[tuple[CameraImage, ImageLabel]] = []
         """Labels that became ready since the last ``take_labels`` (for scoring the labels themselves)."""
 
-    def _clock(self, t: float) -> None:
-        if t < self.now - 1e-9:
-            raise ValueError(f"time went backwards: {t:.3f} s after {self.now:.3f} s")
+    def _clock(self, stream: str, t: float) -> None:
+        """Each stream's stamps must not go backwards; streams may lag each other (a late LiDAR)."""
+        last = self._last.get(stream, -np.inf)
+        if t < last - 1e-9:
+            raise ValueError(f"time went backwards in the {stream} stream: {t:.3f} s after {last:.3f} s")
+        self._last[stream] = t
         self.now = max(self.now, t)
 
     def add_pose(self, pose: PoseStamped) -> None:
-        self._clock(pose.t)
+        self._clock("odometry", pose.t)
         self.labeler.add_pose(pose)
 
     def add_sweep(self, sweep: LidarSweep) -> None:
         """Insert a sweep, then hand every label that became ready to every learner."""
-        self._clock(sweep.t_end)
+        self._clock("lidar", sweep.t_end)
         self.labeler.add_sweep(sweep)
         for image, label in self.labeler.ready():
             self.labels.append((image, label))
@@ -50,7 +54,7 @@ class AlterPipeline:
 
     def add_image(self, image: CameraImage) -> dict[str, Prediction]:
         """Queue the image for labelling and return each learner's prediction for it."""
-        self._clock(image.t)
+        self._clock("camera", image.t)
         self.labeler.add_image(image)
         view: list[np.ndarray] = []
 

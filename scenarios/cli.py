@@ -53,7 +53,7 @@ def _list(args: argparse.Namespace) -> int:
         sc = load_scenario(path)
         route = " -> ".join(f"{s.biome}{s.sequence}" for s in sc.route)
         faults = f", {len(sc.faults)} fault(s)" if sc.faults else ""
-        print(f"{sc.name:20s} {sc.seconds:4.0f} s  {route:18s} pretrained on {', '.join(sc.pretrained) or '-'}"
+        print(f"{sc.name:25s} {sc.seconds:4.0f} s  {route:18s} pretrained on {', '.join(sc.pretrained) or '-'}"
               f"{faults}")
     return 0
 

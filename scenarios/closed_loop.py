@@ -13,7 +13,7 @@ from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
 from sim.drive import Drive, DriveSpec
-from sim.faults.camera import CameraDropout, apply_camera_faults
+from sim.faults.schedule import FaultSchedule
 from sim.sensors.lidar import LidarScan
 from sim.sensors.odometry import OdometrySample
 from sim.truth import FrameTruth
@@ -42,22 +42,26 @@ class DriveResult:
 
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
-              camera_faults: list[CameraDropout] | None = None, labels_out: list | None = None) -> DriveResult:
+              faults: FaultSchedule | None = None, labels_out: list | None = None) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
-    camera faults change the frames ALTER gets, never the truth. Labels are appended to ``labels_out`` (if
+    faults change what ALTER gets, never the truth. Labels are appended to ``labels_out`` (if
     given) as they become ready."""
     drive = Drive(world, spec)
+    faults = faults if faults is not None else FaultSchedule()
     pipe = AlterPipeline(NearToFarLabeler(lidar_extrinsic(drive.sim)), learners)
     frames, labels = [], ([] if labels_out is None else labels_out)
     try:
         for m in drive.run(seconds):
             if isinstance(m, OdometrySample):
-                pipe.add_pose(to_pose(m))
+                pipe.add_pose(to_pose(faults.odometry_sample(m)))
+                for scan in faults.lidar_scans(None, m.t):
+                    pipe.add_sweep(to_sweep(scan))
             elif isinstance(m, LidarScan):
-                pipe.add_sweep(to_sweep(m))
+                for scan in faults.lidar_scans(m, m.t_end):
+                    pipe.add_sweep(to_sweep(scan))
                 labels.extend(pipe.take_labels())
             else:
-                image = to_image(apply_camera_faults(camera_faults or [], m.frame))
+                image = to_image(faults.camera_frame(m.frame))
                 s = drive.route_position_m
                 record = FrameRecord(image, m.truth, pipe.add_image(image), s,
                                      world.spec.route.segment_index_at(s))

@@ -22,6 +22,11 @@ COLOURS = {"alter": "C0", "alter_no_ms": "C1", "alter_no_adapt": "C2", "lidar_on
            "ssl_labels": "C7"}
 
 
+FAULT_COLOURS = {"camera_dropout": "k", "mud": "saddlebrown", "frozen_frame": "slategrey", "glare": "gold",
+                 "lidar_dropout": "purple", "dead_rings": "purple", "dust": "tan", "odometry_drift": "teal",
+                 "odometry_jump": "teal"}
+
+
 def _fmt(x) -> str:
     return "-" if x is None else f"{x:.3f}"
 
@@ -35,6 +40,24 @@ def table_md(sc: Scenario, metrics: dict) -> str:
                     f"{_fmt(r['miou_h_f15'])} | {_fmt(r['lidar_fallback_fraction'])} | "
                     f"{_fmt(r.get('time_to_first_usable_head_s'))} |")
     return "\n".join(rows)
+
+
+def fault_table(sc: Scenario, metrics: dict) -> str:
+    """mIoU-H and LiDAR share per fault window: during, the 15 s after, and the evaluated rest."""
+    if "faults" not in metrics:
+        return ""
+    methods = [m for m in sc.methods if m != "ssl_labels"]
+    cols = []
+    for w in metrics["faults"]["windows"]:
+        for phase in ("during", "after_15s"):
+            cols.append((f"{w['type']} {w['start_s']:g}-{w['end_s']:g} s {phase.replace('_', ' ')}", w[phase]))
+    cols.append(("rest (evaluated)", metrics["faults"]["rest"]))
+    head = "| Method | " + " | ".join(c for c, _ in cols) + " |"
+    rows = [head, "|---|" + "---|" * len(cols)]
+    for m in methods:
+        cells = [f"{_fmt(d[m]['miou_h'])} ({_fmt(d[m]['lidar_fallback_fraction'])})" for _, d in cols]
+        rows.append(f"| {LABELS[m]} | " + " | ".join(cells) + " |")
+    return "Per fault window: mIoU-H (share of frames served by LiDAR):\n\n" + "\n".join(rows)
 
 
 def write_report(out: Path, sc: Scenario, metrics: dict, scoring) -> None:
@@ -70,6 +93,8 @@ mIoU by range (each method's own predicted pixels):
 |---|{'---|' * len(next(iter(metrics['methods'].values()))['miou_by_range'])}
 {ranges}
 
+{fault_table(sc, metrics)}
+
 ![mIoU over time](miou_over_time.png)
 
 ![ALTER's source over time](source_over_time.png)
@@ -80,8 +105,11 @@ mIoU by range (each method's own predicted pixels):
 
 
 def _shade(ax, sc: Scenario) -> None:
-    for i, f in enumerate(sc.faults):
-        ax.axvspan(f.start_s, f.end_s, color="k", alpha=0.12, label="camera dropout" if i == 0 else None)
+    seen = set()
+    for f in sc.faults:
+        ax.axvspan(f.start_s, f.end_s, color=FAULT_COLOURS.get(f.type, "k"), alpha=0.15,
+                   label=None if f.type in seen else f.type.replace("_", " "))
+        seen.add(f.type)
     for i, w in enumerate(sc.evaluation):
         ax.axvspan(w.start_s, w.end_s, color="C2", alpha=0.06, label="evaluated" if i == 0 else None)
 

@@ -26,7 +26,7 @@ from scenarios.closed_loop import FrameRecord, run_drive
 from scenarios.metrics import Scorer, fill_sparse, frame_miou
 from scenarios.pretrained import pretrained_heads
 from scenarios.schema import Scenario
-from scenarios.world_setup import camera_faults_for, drive_spec_for, world_for
+from scenarios.world_setup import drive_spec_for, faults_for, world_for
 
 ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
 F15_S = 15.0
@@ -72,6 +72,9 @@ class RunScoring:
         self.samples: list[dict] = []
         self.sample_times = self._sample_times(n_samples)
         self.first_head: dict[str, float | None] = {m: None for m in sc.methods if m in ALTER_FAMILY}
+        online = [m for m in sc.methods if m != "ssl_labels"]
+        self.fault_scores = [{"during": Scorer(online), "after_15s": Scorer(online)} for _ in sc.faults]
+        self.rest = Scorer(online)
 
     def _sample_times(self, n: int) -> list[float]:
         w = self.sc.evaluation
@@ -94,6 +97,7 @@ class RunScoring:
                 tl.source.setdefault(m, []).append(p.source)
                 if p.source != LIDAR and self.first_head[m] is None:
                     self.first_head[m] = t
+        self._score_fault_phases(f, t, filled)
         if not self.evaluated(t):
             return
         self.scorer.add(f.truth, {m: p.cost for m, p in f.predictions.items()}, in_f15,
@@ -106,6 +110,30 @@ class RunScoring:
                                  "costs": {m: p.cost for m, p in f.predictions.items()}})
         if "ssl_labels" in self.sc.methods:
             self.pending[t] = (f.truth, in_f15)
+
+    def _score_fault_phases(self, f: FrameRecord, t: float, filled: dict) -> None:
+        """Every frame during a fault or in the 15 s after it; evaluated frames clear of all faults: rest."""
+        costs = {m: p.cost for m, p in f.predictions.items()}
+        sources = {m: p.source for m, p in f.predictions.items()}
+        hit = False
+        for fault, scores in zip(self.sc.faults, self.fault_scores, strict=True):
+            phase = "during" if fault.start_s <= t < fault.end_s else (
+                "after_15s" if fault.end_s <= t < fault.end_s + 15.0 else None)
+            if phase is not None:
+                scores[phase].add(f.truth, costs, False, sources, filled)
+                hit = True
+        if not hit and self.evaluated(t):
+            self.rest.add(f.truth, costs, False, sources, filled)
+
+    def fault_summary(self) -> dict:
+        keep = ("miou_10", "miou_h", "lidar_fallback_fraction", "frames")
+
+        def brief(scorer: Scorer) -> dict:
+            return {m: {k: v for k, v in s.items() if k in keep} for m, s in scorer.summary().items()}
+
+        return {"windows": [{**f.spec(), **{ph: brief(sc) for ph, sc in scores.items()}}
+                            for f, scores in zip(self.sc.faults, self.fault_scores, strict=True)],
+                "rest": brief(self.rest)}
 
     def on_labels(self, labels) -> None:
         """Near-to-far labels that became ready: score the evaluated ones as the ``ssl_labels`` method."""
@@ -148,7 +176,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
         src = f.predictions["alter"].source if "alter" in f.predictions else "-"
         bar.set_postfix_str(f"RTF {f.image.t / max(time.perf_counter() - wall0, 1e-9):.2f}, ALTER: {src}")
 
-    result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, camera_faults_for(sc),
+    result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc),
                        labels_out=labels)
     scoring.on_labels(new_labels())
     bar.close()
@@ -159,6 +187,8 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
                "sim_s": round(sim_s, 2), "wall_s": round(wall, 1),
                "realtime_factor": round(sim_s / max(drive_wall, 1e-9), 3), "machine": platform.machine(),
                "methods": scoring.scorer.summary()}
+    if sc.faults:
+        metrics["faults"] = scoring.fault_summary()
     for m, t in scoring.first_head.items():
         metrics["methods"][m]["time_to_first_usable_head_s"] = None if t is None else round(t, 2)
     for m in ALTER_FAMILY:

@@ -10,6 +10,7 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from sim.faults.schedule import FAULT_TYPES, sensor_of
 from sim.world.biome import BiomeError, resolve_biome_path
 
 METHODS = ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels")
@@ -55,18 +56,29 @@ class LidarSettings(Strict):
     range_noise_m: float = Field(0.03, ge=0, le=1)
 
 
-class CameraDropout(Strict):
-    """Black frames from ``start_s`` to ``end_s`` (simulated seconds), the paper's "View Drop"."""
+class Fault(Strict):
+    """A scripted sensor fault (``sim/faults``): its type, window in simulated seconds, severity in [0, 1]
+    and, for ``scan_delay``, the delay in seconds."""
 
-    type: Literal["camera_dropout"]
+    type: Literal[tuple(FAULT_TYPES)]
     start_s: float = Field(ge=0)
     end_s: float = Field(gt=0)
+    severity: float = Field(1.0, ge=0, le=1)
+    delay_s: float | None = Field(None, ge=0, le=10)
 
     @model_validator(mode="after")
-    def _ordered(self) -> CameraDropout:
+    def _ordered(self) -> Fault:
         if self.end_s <= self.start_s:
             raise ValueError(f"end_s ({self.end_s}) must be after start_s ({self.start_s})")
+        if self.delay_s is not None and self.type != "scan_delay":
+            raise ValueError(f"delay_s applies to scan_delay only, not {self.type}")
         return self
+
+    def spec(self) -> dict:
+        d = {"type": self.type, "start_s": self.start_s, "end_s": self.end_s, "severity": self.severity}
+        if self.delay_s is not None:
+            d["delay_s"] = self.delay_s
+        return d
 
 
 class Window(Strict):
@@ -100,7 +112,9 @@ class Scenario(Strict):
     """Simulated seconds to run; by default the route's length at the target speed."""
     camera: CameraSettings = CameraSettings()
     lidar: LidarSettings = LidarSettings()
-    faults: list[CameraDropout] = []
+    faults: list[Fault] = []
+    faults_may_overlap: bool = False
+    """Two faults of one sensor at once are an error unless this is set."""
     methods: list[Literal[METHODS]] = list(METHODS)
     evaluation: list[Window] = Field(min_length=1)
     pretrained: list[str] = []
@@ -125,10 +139,13 @@ class Scenario(Strict):
             for i, w in enumerate(items):
                 if w.end_s > self.seconds + 1e-9:
                     raise ValueError(f"{kind}[{i}]: ends at {w.end_s} s, after the run's {self.seconds:.1f} s")
-        drops = sorted(self.faults, key=lambda f: f.start_s)
-        for a, b in zip(drops, drops[1:], strict=False):
-            if b.start_s < a.end_s:
-                raise ValueError(f"faults: camera dropouts {a.start_s}-{a.end_s} s and {b.start_s}-{b.end_s} s overlap")
+        if not self.faults_may_overlap:
+            for i, a in enumerate(self.faults):
+                for b in self.faults[i + 1:]:
+                    if sensor_of(a.type) == sensor_of(b.type) and a.start_s < b.end_s and b.start_s < a.end_s:
+                        raise ValueError(f"faults: {a.type} ({a.start_s}-{a.end_s} s) and {b.type} ({b.start_s}-"
+                                         f"{b.end_s} s) act on the {sensor_of(a.type)} at once: they overlap "
+                                         f"(set faults_may_overlap to allow it)")
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")
         return self

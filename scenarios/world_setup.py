@@ -8,7 +8,7 @@ import hashlib
 
 from scenarios.schema import Scenario
 from sim.drive import DriveSpec
-from sim.faults.camera import CameraDropout
+from sim.faults.schedule import FaultSchedule
 from sim.sensors.camera import CameraSpec
 from sim.sensors.lidar import LidarSpec
 from sim.vehicle.driver import DriverSpec
@@ -37,5 +37,6 @@ def drive_spec_for(sc: Scenario, truth: bool = True) -> DriveSpec:
                      truth=truth, seed=sc.seed)
 
 
-def camera_faults_for(sc: Scenario) -> list[CameraDropout]:
-    return [CameraDropout(f.start_s, f.end_s) for f in sc.faults if f.type == "camera_dropout"]
+def faults_for(sc: Scenario) -> FaultSchedule:
+    """The scenario's fault timeline, its random draws seeded from the scenario seed."""
+    return FaultSchedule.from_specs([f.spec() for f in sc.faults], seed=sc.seed, allow_overlap=sc.faults_may_overlap)

@@ -11,7 +11,8 @@ from scenarios.cli import main
 
 TINY = {"name": "tiny", "seed": 2, "route": [{"biome": "forest", "length_m": 120}, {"biome": "hill", "length_m": 80}],
         "speed_mps": 8, "duration_s": 20, "camera": {"width": 256, "height": 192, "hz": 1.4},
-        "faults": [{"type": "camera_dropout", "start_s": 12, "end_s": 15}],
+        "faults": [{"type": "camera_dropout", "start_s": 12, "end_s": 15}, {"type": "dust", "start_s": 8, "end_s": 11},
+                   {"type": "scan_delay", "start_s": 15, "end_s": 17, "delay_s": 0.4}],
         "evaluation": [{"start_s": 6, "end_s": 20}], "training": {"steps_per_cycle": 5}}
 
 
@@ -31,7 +32,13 @@ def test_tiny_scenario_writes_a_complete_report(tmp_path, capsys):
         assert 0.0 <= m["miou_h"] <= 1.0 and m["frames"] > 5
     assert metrics["methods"]["lidar_only"]["lidar_fallback_fraction"] == 1.0
     assert "time_to_first_usable_head_s" in metrics["methods"]["alter"]
+    windows = metrics["faults"]["windows"]
+    assert [w["type"] for w in windows] == ["camera_dropout", "dust", "scan_delay"]
+    during = windows[0]["during"]["alter"]
+    assert during["frames"] >= 3 and during["lidar_fallback_fraction"] is not None
+    assert "rest" in metrics["faults"]
     report = (out / "report.md").read_text()
+    assert "Per fault window" in report
     assert "| ALTER |" in report and "LiDAR-only" in report
     for png in ("miou_over_time.png", "source_over_time.png", "samples.png"):
         img = cv2.imread(str(out / png))

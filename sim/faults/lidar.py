@@ -1,0 +1,92 @@
+"""LiDAR faults on delivered sweeps: full dropout (empty sweeps), dead rings, extra range noise, a lower
+return rate (dust), and a delayed stream (sweeps arrive late, stamped with their true times)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.faults.window import FaultWindow
+from sim.sensors.lidar import LidarScan
+
+
+def _subset(scan: LidarScan, keep: np.ndarray) -> LidarScan:
+    return dataclasses.replace(scan, points_lidar=scan.points_lidar[keep], ring=scan.ring[keep],
+                               time_offset_s=scan.time_offset_s[keep], truth_surface=scan.truth_surface[keep],
+                               azimuth_index=scan.azimuth_index[keep])
+
+
+@dataclass
+class LidarFault:
+    """Base: a window (judged at the sweep's end time) and a severity in [0, 1]."""
+
+    window: FaultWindow
+    severity: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.severity <= 1.0:
+            raise ValueError(f"{type(self).__name__}: severity must lie in [0, 1], got {self.severity}")
+
+    def apply(self, scan: LidarScan, rng: np.random.Generator) -> LidarScan:
+        return self.corrupt(scan, rng) if self.window.active(scan.t_end) else scan
+
+    def corrupt(self, scan: LidarScan, rng: np.random.Generator) -> LidarScan:
+        raise NotImplementedError
+
+
+class LidarDropout(LidarFault):
+    """Sweeps keep coming but hold no points."""
+
+    def corrupt(self, scan, rng):
+        return _subset(scan, np.zeros(len(scan.ring), bool))
+
+
+@dataclass
+class DeadRings(LidarFault):
+    """A share (``severity``) of the 32 lasers return nothing; which ones is drawn once."""
+
+    _dead: np.ndarray | None = field(default=None, repr=False)
+
+    def corrupt(self, scan, rng):
+        if self._dead is None:
+            n = max(int(round(32 * self.severity)), 1)
+            self._dead = np.sort(rng.choice(32, n, replace=False))
+        return _subset(scan, ~np.isin(scan.ring, self._dead))
+
+
+class RangeNoise(LidarFault):
+    """Extra range noise along each ray, standard deviation up to 0.5 m."""
+
+    def corrupt(self, scan, rng):
+        p = scan.points_lidar.astype(np.float64)
+        r = np.linalg.norm(p, axis=1, keepdims=True)
+        scale = 1 + rng.normal(0, 0.5 * self.severity, r.shape) / np.maximum(r, 1e-6)
+        return dataclasses.replace(scan, points_lidar=(p * scale).astype(np.float32))
+
+
+class Dust(LidarFault):
+    """A lower return rate: each point survives with probability 1 - 0.9 severity."""
+
+    def corrupt(self, scan, rng):
+        return _subset(scan, rng.random(len(scan.ring)) >= 0.9 * self.severity)
+
+
+@dataclass
+class ScanDelay(LidarFault):
+    """Sweeps ending in the window arrive ``delay_s`` late (``severity`` scales 0-2 s if unset)."""
+
+    delay_s: float | None = None
+
+    def lateness(self, scan: LidarScan) -> float:
+        if not self.window.active(scan.t_end):
+            return 0.0
+        return self.delay_s if self.delay_s is not None else 2.0 * self.severity
+
+    def corrupt(self, scan, rng):
+        return scan
+
+
+LIDAR_FAULTS = {"lidar_dropout": LidarDropout, "dead_rings": DeadRings, "range_noise": RangeNoise, "dust": Dust,
+                "scan_delay": ScanDelay}

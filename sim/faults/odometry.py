@@ -1,0 +1,61 @@
+"""Odometry faults: a drift (a yaw and translation bias growing from the window's start) and a jump (a fixed
+offset for the window). Both act on the reported pose only; when the window ends the pose is right again
+(the estimator has relocalised)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.faults.window import FaultWindow
+from sim.sensors.odometry import OdometrySample
+
+
+def _offset(yaw_rad: float, dx: float, dy: float) -> np.ndarray:
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, 3] = dx, dy
+    return T
+
+
+@dataclass
+class OdometryFault:
+    window: FaultWindow
+    severity: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.severity <= 1.0:
+            raise ValueError(f"{type(self).__name__}: severity must lie in [0, 1], got {self.severity}")
+
+    def apply(self, sample: OdometrySample, rng: np.random.Generator) -> OdometrySample:
+        if not self.window.active(sample.t):
+            return sample
+        E = self.error(sample.t - self.window.start_s)
+        T = sample.pose_base_in_world.copy()
+        T[:3, :3] = E[:3, :3] @ T[:3, :3]  # the heading turns about the vehicle, the position shifts
+        T[:3, 3] += E[:3, 3]
+        return dataclasses.replace(sample, pose_base_in_world=T)
+
+    def error(self, elapsed_s: float) -> np.ndarray:
+        raise NotImplementedError
+
+
+class OdometryDrift(OdometryFault):
+    """Bias growing at up to 2 deg/s of yaw and 0.5 m/s of translation (world frame) at severity 1."""
+
+    def error(self, elapsed_s):
+        s = self.severity * elapsed_s
+        return _offset(np.deg2rad(2.0) * s, 0.5 * s, 0.25 * s)
+
+
+class OdometryJump(OdometryFault):
+    """A sudden offset of up to 3 m and 10 deg at severity 1, held for the window."""
+
+    def error(self, elapsed_s):
+        return _offset(np.deg2rad(10.0) * self.severity, 3.0 * self.severity, -1.5 * self.severity)
+
+
+ODOMETRY_FAULTS = {"odometry_drift": OdometryDrift, "odometry_jump": OdometryJump}

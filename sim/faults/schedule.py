@@ -1,0 +1,99 @@
+"""A scenario's faults, applied to each sensor's outputs in time order. Faults of different sensors compose
+(mud during a drift); two faults of one sensor may not overlap unless the schedule allows it. Every random
+draw comes from a generator seeded from the scenario seed, one stream per sensor."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.faults.camera import CAMERA_FAULTS, CameraFault
+from sim.faults.lidar import LIDAR_FAULTS, LidarFault, ScanDelay
+from sim.faults.odometry import ODOMETRY_FAULTS, OdometryFault
+from sim.faults.window import FaultWindow
+from sim.sensors.camera import CameraFrame
+from sim.sensors.lidar import LidarScan
+from sim.sensors.odometry import OdometrySample
+
+FAULT_TYPES = {**CAMERA_FAULTS, **LIDAR_FAULTS, **ODOMETRY_FAULTS}
+
+
+def sensor_of(kind: str) -> str:
+    """'camera', 'lidar' or 'odometry' for a fault type name."""
+    for sensor, table in (("camera", CAMERA_FAULTS), ("lidar", LIDAR_FAULTS), ("odometry", ODOMETRY_FAULTS)):
+        if kind in table:
+            return sensor
+    raise ValueError(f"unknown fault type {kind!r} (known: {', '.join(sorted(FAULT_TYPES))})")
+
+
+def make_fault(kind: str, start_s: float, end_s: float, severity: float = 1.0, **extra):
+    """A fault object from its type name and window."""
+    sensor_of(kind)  # names the known types when ``kind`` is not one
+    return FAULT_TYPES[kind](FaultWindow(start_s, end_s), severity, **extra)
+
+
+@dataclass
+class FaultSchedule:
+    camera: list[CameraFault] = field(default_factory=list)
+    lidar: list[LidarFault] = field(default_factory=list)
+    odometry: list[OdometryFault] = field(default_factory=list)
+    seed: int = 0
+    allow_overlap: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.allow_overlap:
+            for name, faults in (("camera", self.camera), ("lidar", self.lidar), ("odometry", self.odometry)):
+                for i, a in enumerate(faults):
+                    for b in faults[i + 1:]:
+                        if a.window.overlaps(b.window):
+                            raise ValueError(f"{name} faults {type(a).__name__} and {type(b).__name__} overlap "
+                                             f"({a.window.start_s}-{a.window.end_s} s, {b.window.start_s}-"
+                                             f"{b.window.end_s} s)")
+        seeds = np.random.SeedSequence([self.seed, 31]).spawn(3)
+        self._rng = {k: np.random.default_rng(s) for k, s in zip(("camera", "lidar", "odometry"), seeds, strict=True)}
+        self._late: deque[tuple[float, LidarScan]] = deque()
+        self._release = -np.inf
+
+    @classmethod
+    def from_specs(cls, specs: list[dict], seed: int = 0, allow_overlap: bool = False) -> FaultSchedule:
+        """From dicts with ``type``, ``start_s``, ``end_s`` and optional ``severity`` / ``delay_s``."""
+        out = {"camera": [], "lidar": [], "odometry": []}
+        for spec in specs:
+            spec = dict(spec)
+            kind = spec.pop("type")
+            out[sensor_of(kind)].append(make_fault(kind, **spec))
+        return cls(**out, seed=seed, allow_overlap=allow_overlap)
+
+    def windows(self) -> list[tuple[str, FaultWindow]]:
+        """(type name, window) of every fault, by start time."""
+        names = {cls: name for name, cls in FAULT_TYPES.items()}
+        faults = self.camera + self.lidar + self.odometry
+        return sorted(((names[type(f)], f.window) for f in faults), key=lambda x: x[1].start_s)
+
+    def camera_frame(self, frame: CameraFrame) -> CameraFrame:
+        for f in self.camera:
+            frame = f.apply(frame, self._rng["camera"])
+        return frame
+
+    def odometry_sample(self, sample: OdometrySample) -> OdometrySample:
+        for f in self.odometry:
+            sample = f.apply(sample, self._rng["odometry"])
+        return sample
+
+    def lidar_scans(self, scan: LidarScan | None, now: float) -> list[LidarScan]:
+        """Corrupt a new sweep (None: none this step) and return the sweeps due for delivery at ``now``."""
+        if scan is not None:
+            late = 0.0
+            for f in self.lidar:
+                scan = f.apply(scan, self._rng["lidar"])
+                if isinstance(f, ScanDelay):
+                    late = max(late, f.lateness(scan))
+            # a delayed stream stays in order: nothing overtakes a late sweep
+            self._release = max(scan.t_end + late, self._release)
+            self._late.append((self._release, scan))
+        out = []
+        while self._late and self._late[0][0] <= now + 1e-9:
+            out.append(self._late.popleft()[1])
+        return out

@@ -1,0 +1,142 @@
+"""Every fault changes its sensor's output as it says, and only inside its window."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.faults.camera import CAMERA_FAULTS
+from sim.faults.lidar import LIDAR_FAULTS
+from sim.faults.odometry import ODOMETRY_FAULTS
+from sim.faults.schedule import FaultSchedule
+from sim.sensors.camera import CameraFrame
+from sim.sensors.lidar import LidarScan
+from sim.sensors.odometry import OdometrySample
+
+START, END = 2.0, 4.0
+TIMES = (1.9, 2.0, 3.0, 3.95, 4.0, 5.0)
+INSIDE = (False, True, True, True, False, False)
+
+
+def _frame(t: float) -> CameraFrame:
+    rng = np.random.default_rng(0)
+    img = np.zeros((96, 128, 3), np.uint8)
+    img[:48] = (150, 180, 220)
+    img[48:] = rng.integers(60, 140, (48, 128, 3))
+    return CameraFrame(t, img, np.eye(3), np.eye(4))
+
+
+def _scan(t: float) -> LidarScan:
+    rng = np.random.default_rng(1)
+    n = 3200
+    dirs = rng.normal(size=(n, 3))
+    pts = (dirs / np.linalg.norm(dirs, axis=1, keepdims=True) * rng.uniform(5, 50, (n, 1))).astype(np.float32)
+    ring = np.arange(n) % 32
+    return LidarScan(t - 0.1, t, pts, ring, rng.uniform(0, 0.1, n).astype(np.float32), np.eye(4), np.eye(4),
+                     np.zeros(n, np.uint8), np.arange(n) // 32)
+
+
+def _odom(t: float) -> OdometrySample:
+    T = np.eye(4)
+    T[:3, 3] = [100.0 + 10 * t, 50.0, 3.0]
+    return OdometrySample(t, T, np.array([10.0, 0, 0]))
+
+
+@pytest.mark.parametrize("kind", sorted(CAMERA_FAULTS))
+def test_camera_fault_changes_frames_only_in_its_window(kind):
+    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.8}], seed=3)
+    changed = []
+    for t in TIMES:
+        before = _frame(t)
+        after = sched.camera_frame(before)
+        assert after.image.shape == before.image.shape and after.image.dtype == np.uint8
+        changed.append(not np.array_equal(after.image, before.image))
+    if kind == "frozen_frame":  # the frozen frame equals the first frame of the window here (a still scene)
+        assert changed == [False] * 6
+    else:
+        assert changed == list(INSIDE), kind
+
+
+def test_camera_fault_effects():
+    f = _frame(3.0)
+    def run(kind, frame=f, sev=1.0):
+        return FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": sev}]
+                                        ).camera_frame(frame).image
+    assert run("camera_dropout").max() == 0
+    mud = run("mud", sev=0.6)
+    brown = (np.abs(mud.astype(int) - [92, 64, 38]) < 25).all(2)
+    assert 0.15 < brown.mean() < 0.6
+    assert run("glare").mean() > f.image.mean() + 60
+    assert np.abs(run("heavy_noise").astype(int) - f.image).mean() > 30
+    blur = run("motion_blur").astype(float)
+    assert np.abs(np.diff(blur[48:], axis=1)).mean() < 0.5 * np.abs(np.diff(f.image[48:].astype(float), axis=1)).mean()
+    sched = FaultSchedule.from_specs([{"type": "frozen_frame", "start_s": START, "end_s": END}])
+    first = sched.camera_frame(_frame(2.1))
+    other = _frame(2.5)
+    other.image[:] = 7
+    assert np.array_equal(sched.camera_frame(other).image, first.image)
+    mud_sched = FaultSchedule.from_specs([{"type": "mud", "start_s": START, "end_s": END}], seed=1)
+    a, b = mud_sched.camera_frame(_frame(2.1)).image, mud_sched.camera_frame(_frame(3.5)).image
+    assert np.array_equal((a == b).all(2), (a == b).all(2)) and ((a != f.image).any(2) == (b != f.image).any(2)).all()
+
+
+@pytest.mark.parametrize("kind", sorted(set(LIDAR_FAULTS) - {"scan_delay"}))
+def test_lidar_fault_changes_sweeps_only_in_its_window(kind):
+    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}], seed=2)
+    for t, inside in zip(TIMES, INSIDE, strict=True):
+        s = _scan(t)
+        (out,) = sched.lidar_scans(s, t)
+        same = len(out.ring) == len(s.ring) and np.array_equal(out.points_lidar, s.points_lidar)
+        assert same != inside, (kind, t)
+    out = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}]).lidar_scans(
+        _scan(3.0), 3.0)[0]
+    if kind == "lidar_dropout":
+        assert len(out.ring) == 0
+    elif kind == "dead_rings":
+        assert len(np.unique(out.ring)) == 16
+    elif kind == "dust":
+        assert 0.45 < len(out.ring) / 3200 < 0.65
+    else:
+        r0 = np.linalg.norm(_scan(3.0).points_lidar, axis=1)
+        assert 0.15 < np.std(np.linalg.norm(out.points_lidar, axis=1) - r0) < 0.35
+
+
+def test_delayed_scans_arrive_late_in_order_with_their_own_times():
+    sched = FaultSchedule.from_specs([{"type": "scan_delay", "start_s": START, "end_s": END, "delay_s": 0.5}])
+    got = {}
+    for k in range(10, 60):
+        t = k / 10
+        for s in sched.lidar_scans(_scan(t), t):
+            got[round(s.t_end, 1)] = t
+    assert got[1.5] == 1.5 and got[2.5] == 3.0 and got[3.9] == 4.4 and got[5.0] == 5.0
+    assert got[4.0] == 4.4, "the first sweep after the window waits for the late ones before it"
+    assert list(got) == sorted(got), "delivered in the order they were taken"
+
+
+@pytest.mark.parametrize("kind", sorted(ODOMETRY_FAULTS))
+def test_odometry_fault_offsets_poses_only_in_its_window(kind):
+    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END}])
+    errors = []
+    for t in TIMES:
+        p = _odom(t)
+        q = sched.odometry_sample(p)
+        errors.append(np.linalg.norm(q.pose_base_in_world[:3, 3] - p.pose_base_in_world[:3, 3]))
+    inside = np.array(INSIDE)
+    assert np.all(np.array(errors)[~inside] == 0)
+    if kind == "odometry_drift":
+        assert errors[1] == 0 and 0 < errors[2] < errors[3], "a drift grows from zero"
+    else:
+        assert errors[1] > 2.0 and errors[1] == pytest.approx(errors[3]), "a jump is sudden and held"
+
+
+def test_faults_of_one_sensor_may_not_overlap_but_different_sensors_compose():
+    with pytest.raises(ValueError, match="overlap"):
+        FaultSchedule.from_specs([{"type": "mud", "start_s": 1, "end_s": 5}, {"type": "glare", "start_s": 4,
+                                                                                 "end_s": 6}])
+    FaultSchedule.from_specs([{"type": "mud", "start_s": 1, "end_s": 5}, {"type": "glare", "start_s": 4, "end_s": 6}],
+                             allow_overlap=True)
+    both = FaultSchedule.from_specs([{"type": "mud", "start_s": 1, "end_s": 5},
+                                     {"type": "odometry_drift", "start_s": 1, "end_s": 5}])
+    assert len(both.windows()) == 2
+    with pytest.raises(ValueError, match="unknown fault type"):
+        FaultSchedule.from_specs([{"type": "lens_flare_9000", "start_s": 1, "end_s": 2}])
