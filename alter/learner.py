@@ -42,6 +42,8 @@ class LearnerConfig:
     usable_window_s: float = 20.0
     adapt: bool = True
     model_selection: bool = True
+    min_labelled_fraction: float = 0.01
+    """Labels covering less of the image than this carry no lesson (a LiDAR dropout): not buffered."""
     seed: int = 0
 
 
@@ -95,7 +97,7 @@ class AlterLearner:
 
     def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> CycleRecord | None:
         """A label for an earlier image became ready at ``now``; trains when it completes a buffer."""
-        if not self.config.adapt:
+        if not self.config.adapt or np.isfinite(cost).mean() < self.config.min_labelled_fraction:
             return None
         frame = self.cache.labelled(image, cost)
         self.recent.append(frame)
