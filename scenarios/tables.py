@@ -5,6 +5,7 @@ mean and standard deviation over seeds. Every run lands atomically in its own di
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -66,7 +67,8 @@ def run_tables(seeds: int, workers: int, out: Path, log=print, tables: dict | No
     log(f"tables: {len(todo) - len(missing)} of {len(todo)} runs done already, {len(missing)} to run on {workers} "
         f"process(es)")
     threads = _threads(workers)
-    with ProcessPoolExecutor(workers) as pool:
+    # spawn, not fork: a forked child of a process whose torch / Open3D thread pools are running can deadlock
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         heads = {tuple(load_scenario(n).pretrained): n for n, _, _ in missing if load_scenario(n).pretrained}
         for f in as_completed([pool.submit(_heads_one, k, threads, v) for k, v in heads.items()]):
             log(f"tables: pretrained heads ready: {f.result()}")

@@ -44,3 +44,22 @@ def test_tiny_scenario_writes_a_complete_report(tmp_path, capsys):
         img = cv2.imread(str(out / png))
         assert img is not None and img.std() > 5, png
     assert "real-time factor" in capsys.readouterr().out
+
+
+ALL_FAULTS = [("frozen_frame", 2, 4), ("mud", 4, 6), ("heavy_noise", 6, 8), ("glare", 8, 10), ("motion_blur", 10, 12),
+              ("water_droplets", 12, 14), ("camera_dropout", 14, 16), ("lidar_dropout", 3, 6), ("dead_rings", 6, 9),
+              ("range_noise", 9, 12), ("dust", 12, 14), ("scan_delay", 14, 16), ("odometry_drift", 4, 8),
+              ("odometry_jump", 10, 12)]
+
+
+def test_every_fault_in_one_run_crashes_nothing(tmp_path):
+    raw = dict(TINY, name="all_faults", duration_s=18, evaluation=[{"start_s": 2, "end_s": 18}],
+               faults=[{"type": k, "start_s": a, "end_s": b, "severity": 0.7} for k, a, b in ALL_FAULTS])
+    path = tmp_path / "all.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert len(metrics["faults"]["windows"]) == len(ALL_FAULTS)
+    for name, m in metrics["methods"].items():
+        assert m["frames"] > 10 and m["miou_h"] is not None and 0 <= m["miou_h"] <= 1, name
