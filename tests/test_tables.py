@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import yaml
 
 from scenarios.tables import run_tables
@@ -11,6 +12,7 @@ TINY = {"name": "tiny_table", "seed": 0, "route": [{"biome": "hill", "length_m":
         "evaluation": [{"start_s": 6, "end_s": 12}], "methods": ["lidar_only", "ssl_labels"]}
 
 
+@pytest.mark.slow
 def test_tables_over_seeds_resume_without_redoing(tmp_path):
     path = tmp_path / "tiny_table.yaml"
     path.write_text(yaml.safe_dump(TINY))
