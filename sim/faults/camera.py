@@ -10,20 +10,13 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from sim.faults.window import FaultWindow
+from sim.faults.window import Fault
 from sim.sensors.camera import CameraFrame
 
 
 @dataclass
-class CameraFault:
+class CameraFault(Fault):
     """Base: a window and a severity; ``corrupt`` changes the image while active."""
-
-    window: FaultWindow
-    severity: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.severity <= 1.0:
-            raise ValueError(f"{type(self).__name__}: severity must lie in [0, 1], got {self.severity}")
 
     def apply(self, frame: CameraFrame, rng: np.random.Generator) -> CameraFrame:
         if not self.window.active(frame.t):

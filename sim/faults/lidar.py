@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.faults.window import FaultWindow
+from sim.faults.window import Fault
 from sim.sensors.lidar import LidarScan
 
 
@@ -19,15 +19,8 @@ def _subset(scan: LidarScan, keep: np.ndarray) -> LidarScan:
 
 
 @dataclass
-class LidarFault:
+class LidarFault(Fault):
     """Base: a window (judged at the sweep's end time) and a severity in [0, 1]."""
-
-    window: FaultWindow
-    severity: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.severity <= 1.0:
-            raise ValueError(f"{type(self).__name__}: severity must lie in [0, 1], got {self.severity}")
 
     def apply(self, scan: LidarScan, rng: np.random.Generator) -> LidarScan:
         return self.corrupt(scan, rng) if self.window.active(scan.t_end) else scan

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.faults.window import FaultWindow
+from sim.faults.window import Fault
 from sim.sensors.odometry import OdometrySample
 
 
@@ -22,13 +22,8 @@ def _offset(yaw_rad: float, dx: float, dy: float) -> np.ndarray:
 
 
 @dataclass
-class OdometryFault:
-    window: FaultWindow
-    severity: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.severity <= 1.0:
-            raise ValueError(f"{type(self).__name__}: severity must lie in [0, 1], got {self.severity}")
+class OdometryFault(Fault):
+    """Base: ``error`` is the pose offset (4x4) after the given seconds of the window."""
 
     def apply(self, sample: OdometrySample, rng: np.random.Generator) -> OdometrySample:
         if not self.window.active(sample.t):

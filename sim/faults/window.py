@@ -19,3 +19,15 @@ class FaultWindow:
 
     def overlaps(self, other: FaultWindow) -> bool:
         return self.start_s < other.end_s and other.start_s < self.end_s
+
+
+@dataclass
+class Fault:
+    """What every fault holds: its window and a severity in [0, 1] (checked here, once for all sensors)."""
+
+    window: FaultWindow
+    severity: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.severity <= 1.0:
+            raise ValueError(f"{type(self).__name__}: severity must lie in [0, 1], got {self.severity}")
