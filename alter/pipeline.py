@@ -12,6 +12,8 @@ from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 
+Message = PoseStamped | LidarSweep | CameraImage
+
 
 class Learner(Protocol):
     """What the pipeline needs of a learning method."""
@@ -64,6 +66,18 @@ class AlterPipeline:
             return view[0]
 
         return {name: learner.predict(image, self.now, lidar_view) for name, learner in self.learners.items()}
+
+    def feed(self, message: Message) -> dict[str, Prediction]:
+        """Hand one log message to the pipeline; an image returns every learner's prediction, else {}."""
+        if isinstance(message, PoseStamped):
+            self.add_pose(message)
+        elif isinstance(message, LidarSweep):
+            self.add_sweep(message)
+        elif isinstance(message, CameraImage):
+            return self.add_image(message)
+        else:
+            raise TypeError(f"not a sensor message: {type(message).__name__}")
+        return {}
 
     def take_labels(self) -> list[tuple[CameraImage, ImageLabel]]:
         out, self.labels = self.labels, []

@@ -26,4 +26,4 @@ def to_image(m: CameraFrame) -> CameraImage:
 
 def lidar_extrinsic(sim: Simulator) -> np.ndarray:
     """T_base_lidar: where the LiDAR sits on the vehicle (a calibration a real log ships with)."""
-    return np.linalg.inv(sim.chassis_pose()) @ sim.lidar_pose()
+    return sim.lidar_mount()

@@ -69,6 +69,37 @@ def _tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _record(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from sim.drive import DriveSpec
+    from sim.recording import record_drive
+    from sim.sensors.camera import CameraSpec
+    from sim.vehicle.driver import DriverSpec
+    from sim.world.route import drive_route
+    from sim.world.world import World, WorldSpec
+
+    if args.seconds <= 0 or args.hz <= 0 or args.speed <= 0 or min(args.width, args.height) < 16:
+        raise ValueError("--seconds, --hz and --speed must be positive and the image at least 16x16")
+    world = World(WorldSpec(route=drive_route(args.biome, args.seconds, args.speed), seed=args.seed))
+    camera = CameraSpec(native_width=2 * args.width, native_height=round(args.height * 750 / 384), width=args.width,
+                        height=args.height)
+    spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
+                     truth=not args.no_truth, seed=args.seed)
+    source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,
+              "camera_hz": args.hz, "speed_mps": args.speed}
+    with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
+        out = record_drive(world, spec, args.seconds, Path(args.out), source,
+                           progress=lambda t: bar.update(round(t, 1) - bar.n))
+    from alter.log import SensorLog
+
+    log = SensorLog(out)
+    size_mb = sum(f.stat().st_size for f in out.rglob("*") if f.is_file()) / 1e6
+    print(f"record: wrote {out}: {log.duration_s:.1f} s, {len(log.camera['t'])} images, {len(log.lidar['t_end'])} "
+          f"sweeps, {len(log.odometry['t'])} poses, {size_mb:.0f} MB (format: docs/log-format.md)")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
@@ -104,6 +135,18 @@ def build_parser() -> argparse.ArgumentParser:
     tb.add_argument("--workers", type=int, default=1, help="local processes")
     tb.add_argument("--out", default="out/tables")
     tb.set_defaults(func=_tables)
+    rec = sub.add_parser("record", help="record a drive (images, scans, poses, truth) as a sensor log")
+    rec.add_argument("--biome", required=True, help="bundled biome name (forest, hill) or a biome YAML path")
+    rec.add_argument("--seconds", type=float, default=30.0, help="simulated seconds to drive")
+    rec.add_argument("--out", required=True, help="log directory (docs/log-format.md)")
+    rec.add_argument("--seed", type=int, default=0, help="world and sensor seed")
+    rec.add_argument("--width", type=int, default=512, help="image width (pixels)")
+    rec.add_argument("--height", type=int, default=384, help="image height (pixels)")
+    rec.add_argument("--hz", type=float, default=2.0, help="camera frames per second")
+    rec.add_argument("--speed", type=float, default=12.0, help="autopilot cruise speed (m/s)")
+    rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
+    rec.add_argument("--quiet", action="store_true", help="no progress bar")
+    rec.set_defaults(func=_record)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
     b.add_argument("what", choices=["sim", "labels", "learn"])
     b.add_argument("--json", help="also write the figures to this file")

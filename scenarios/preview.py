@@ -17,8 +17,7 @@ import numpy as np  # noqa: E402
 from sim.drive import Drive, DriveSpec, FrameWithTruth  # noqa: E402
 from sim.sensors.lidar import LidarScan  # noqa: E402
 from sim.sensors.odometry import OdometrySample  # noqa: E402
-from sim.world.biome import load_biome  # noqa: E402
-from sim.world.route import RouteSpec, Segment  # noqa: E402
+from sim.world.route import drive_route  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
 TRAV_RGB = np.array([[40, 170, 60], [235, 200, 40], [220, 40, 40]], np.uint8)
@@ -32,12 +31,6 @@ def overlay(image: np.ndarray, classes: np.ndarray, alpha: float = 0.5) -> np.nd
     colour = TRAV_RGB[np.minimum(classes, 2)].astype(np.float32)
     out[valid] = (1 - alpha) * out[valid] + alpha * colour[valid]
     return out.astype(np.uint8)
-
-
-def preview_route(biome: str, seconds: float, speed: float = 12.0) -> RouteSpec:
-    """A single-biome route long enough for the drive (metres)."""
-    load_biome(biome)  # fail early with a clear message if the biome is bad
-    return RouteSpec(segments=(Segment(biome, max(300.0, speed * seconds * 1.3 + 100.0)),))
 
 
 def record(world: World, seconds: float, n_frames: int, seed: int) -> tuple[list, LidarScan, np.ndarray]:
@@ -119,7 +112,7 @@ def _path_map(ax, world: World, path: np.ndarray) -> None:
 
 def run_preview(biome: str, seconds: float, out_dir: Path, seed: int = 0, frames: int = 4) -> Path:
     """Build a one-biome world, drive it and write ``preview_<biome>.png``; returns its path."""
-    world = World(WorldSpec(route=preview_route(biome, seconds), seed=seed))
+    world = World(WorldSpec(route=drive_route(biome, seconds), seed=seed))
     picked, scan, path = record(world, seconds, frames, seed)
     name = Path(biome).stem
     out = out_dir / f"preview_{name}.png"

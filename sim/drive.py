@@ -52,17 +52,24 @@ class Drive:
 
     def __init__(self, world: World, spec: DriveSpec = DriveSpec()) -> None:
         self.world, self.spec = world, spec
-        seeds = np.random.SeedSequence([spec.seed, 7]).spawn(3)
         self.sim = Simulator(world, spec.atv)
-        self.driver = PurePursuitDriver(world.trail, spec.driver, rear_axle_offset_m=-spec.atv.wheelbase_m / 2)
         self.camera = Camera(self.sim, spec.camera) if spec.camera is not None else None
         box = self._lidar_box() if spec.lidar is not None else None
         self.lidar = Lidar(world, spec.lidar, box) if spec.lidar is not None else None
-        self.odometry = Odometry(spec.odometry, np.random.default_rng(seeds[0]))
-        self.lidar_rng = np.random.default_rng(seeds[1])
         self.steps_per_odom = max(int(round(1.0 / (spec.odometry.rate_hz * self.sim.dt))), 1)
         self.steps_per_sweep = int(round((spec.lidar.sweep_s if spec.lidar else 0.1) / self.sim.dt))
         self.steps_per_frame = int(round(1.0 / (spec.camera_hz * self.sim.dt)))
+        self.reset(spec.seed)
+
+    def reset(self, seed: int) -> None:
+        """Back to the start of the route at rest, with the sensors' random draws seeded from ``seed``; the
+        compiled world is kept (rebuilding it costs seconds)."""
+        self.sim.reset()
+        seeds = np.random.SeedSequence([seed, 7]).spawn(3)
+        self.driver = PurePursuitDriver(self.world.trail, self.spec.driver,
+                                        rear_axle_offset_m=-self.spec.atv.wheelbase_m / 2)
+        self.odometry = Odometry(self.spec.odometry, np.random.default_rng(seeds[0]))
+        self.lidar_rng = np.random.default_rng(seeds[1])
         self.step_index = 0
         self._sweep_t: list[float] = []
         self._sweep_T: list[np.ndarray] = []
@@ -82,16 +89,18 @@ class Drive:
     def finished(self) -> bool:
         return self.route_position_m >= self.world.spec.route.length_m
 
-    def _control(self) -> None:
+    def _control(self, command: tuple[float, float] | None) -> None:
         T = self.sim.chassis_pose()
-        curvature, effort = self.driver.act(T, self.sim.speed(), self.sim.dt)
-        self.sim.command(curvature, effort)
+        if command is None:
+            command = self.driver.act(T, self.sim.speed(), self.sim.dt)
+        self.sim.command(*command)
         cte = abs(self.driver.cross_track_error(T[:2, 3]))
         self.max_cross_track_m = max(self.max_cross_track_m, cte)
 
-    def step(self) -> list[Measurement]:
-        """Advance one physics step; return the measurements that fall due at its end."""
-        self._control()
+    def step(self, command: tuple[float, float] | None = None) -> list[Measurement]:
+        """Advance one physics step, steered by the autopilot or by ``command`` (curvature 1/m, effort in
+        [-1, 1]); return the measurements that fall due at its end."""
+        self._control(command)
         self.sim.step()
         self.step_index += 1
         out: list[Measurement] = []

@@ -15,6 +15,7 @@ from sim.vehicle.atv import (
     DRIVE_ACTUATORS,
     LIDAR_SITE,
     STEER_ACTUATORS,
+    WHEELS,
     AtvSpec,
     ackermann,
 )
@@ -47,6 +48,7 @@ class Simulator:
         self.camera_id = name(self.model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
         self._drive = [name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in DRIVE_ACTUATORS]
         self._steer = [name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in STEER_ACTUATORS]
+        self._wheels = [name(self.model, mujoco.mjtObj.mjOBJ_BODY, f"wheel_{w}") for w in WHEELS]
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -68,6 +70,11 @@ class Simulator:
         else:
             self.data.ctrl[self._drive] = effort
 
+    def reset(self) -> None:
+        """The vehicle back at its initial pose, at rest, time 0."""
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
 
@@ -79,6 +86,10 @@ class Simulator:
         """T_world_lidar (4x4): the LiDAR frame is the chassis frame moved to the sensor (x forward, z up)."""
         return pose(self.data.site_xmat[self._lidar].reshape(3, 3), self.data.site_xpos[self._lidar])
 
+    def lidar_mount(self) -> np.ndarray:
+        """T_base_lidar: where the LiDAR sits on the chassis (the extrinsic calibration a log ships with)."""
+        return np.linalg.inv(self.chassis_pose()) @ self.lidar_pose()
+
     def camera_pose(self) -> np.ndarray:
         """T_world_camera (4x4) in the OpenCV convention (x right, y down, z forward)."""
         rot = self.data.cam_xmat[self.camera_id].reshape(3, 3) @ MJ_TO_CV
@@ -88,6 +99,10 @@ class Simulator:
         """T_world_box (4x4) and half-sizes (3,) of the box bounding the vehicle (metres)."""
         T = pose(self.data.site_xmat[self._box].reshape(3, 3), self.data.site_xpos[self._box])
         return T, self.model.site_size[self._box].copy()
+
+    def wheel_centres(self) -> np.ndarray:
+        """(4, 3) world positions of the wheel centres (front left, front right, rear left, rear right)."""
+        return self.data.xpos[self._wheels].copy()
 
     def velocity(self) -> np.ndarray:
         """Chassis linear velocity in the world frame (m/s)."""

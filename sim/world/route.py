@@ -52,6 +52,14 @@ class RouteSpec:
         return int(min(np.searchsorted(ends, s_m, side="right"), len(self.segments) - 1))
 
 
+def drive_route(biome: str, seconds: float, speed_mps: float = 12.0) -> RouteSpec:
+    """A one-biome route (bundled name or YAML path) long enough to drive ``seconds`` at ``speed_mps``."""
+    from sim.world.biome import load_biome
+
+    load_biome(biome)  # fail early, naming the bad biome or field
+    return RouteSpec(segments=(Segment(biome, max(300.0, speed_mps * seconds * 1.3 + 100.0)),))
+
+
 @dataclass(frozen=True)
 class Trail:
     """Centreline samples of the trail: position (N,2), heading (N,) rad, curvature (N,) 1/m, width (N,) m."""

@@ -1,0 +1,108 @@
+"""Recording a drive to disk in the sensor-log format of ``docs/log-format.md`` (odometry, sweeps, images
+with their calibration, and per-pixel truth), so ``alter`` can replay it as it would a vehicle's log and
+pretraining can read it. Written into ``DIR.partial`` and renamed when whole."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sim.drive import Drive, DriveSpec, FrameWithTruth, Measurement
+from sim.sensors.lidar import LidarScan
+from sim.sensors.odometry import OdometrySample
+from sim.world.classes import Surface, Traversability
+from sim.world.world import World
+
+FORMAT, VERSION = "alter-sensor-log", 1
+
+
+class LogWriter:
+    """Appends measurements in arrival order; ``close`` writes the stream indices and publishes the log."""
+
+    def __init__(self, out: Path, T_base_lidar: np.ndarray, source: dict, truth: bool = True) -> None:
+        self.out = Path(out)
+        if self.out.exists() and not (self.out / "log.json").exists() and any(self.out.iterdir()):
+            raise FileExistsError(f"{self.out} exists and is not a sensor log: choose another --out")
+        self.tmp = self.out.with_name(self.out.name + ".partial")
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        for sub in ("images", "sweeps") + (("truth",) if truth else ()):
+            (self.tmp / sub).mkdir(parents=True)
+        self.T_base_lidar, self.source, self.truth = np.asarray(T_base_lidar, float), source, truth
+        self.odometry: list[OdometrySample] = []
+        self.camera: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self.lidar: list[tuple[float, float, float]] = []
+
+    def add(self, m: Measurement, arrival_t: float | None = None) -> None:
+        """Log one measurement; ``arrival_t`` (s) is when a sweep was delivered (by default its end stamp)."""
+        if isinstance(m, OdometrySample):
+            self.odometry.append(m)
+        elif isinstance(m, LidarScan):
+            np.savez(self.tmp / "sweeps" / f"{len(self.lidar):06d}.npz", points_lidar=m.points_lidar,
+                     time_offset_s=m.time_offset_s, ring=m.ring.astype(np.uint8))
+            self.lidar.append((m.t_start, m.t_end, m.t_end if arrival_t is None else arrival_t))
+        else:
+            self._add_frame(m)
+
+    def _add_frame(self, m: FrameWithTruth) -> None:
+        i = len(self.camera)
+        f = m.frame
+        if not cv2.imwrite(str(self.tmp / "images" / f"{i:06d}.png"), np.ascontiguousarray(f.image[..., ::-1])):
+            raise OSError(f"could not write image {i} under {self.tmp}")
+        self.camera.append((f.t, f.K, f.pose_camera_in_world))
+        if self.truth:
+            if m.truth is None:
+                raise ValueError("this log records truth, but a frame came without it (DriveSpec.truth=False)")
+            t = m.truth
+            np.savez(self.tmp / "truth" / f"{i:06d}.npz", surface=t.surface, range_m=t.range_m, depth_m=t.depth_m,
+                     cost=t.cost, traversability=t.traversability)
+
+    def close(self) -> Path:
+        """Write the indices and metadata, then move the log into place; returns its directory."""
+        o = self.odometry
+        np.savez(self.tmp / "odometry.npz", t=np.array([m.t for m in o], float),
+                 T_world_base=np.array([m.pose_base_in_world for m in o], float).reshape(-1, 4, 4),
+                 velocity_world=np.array([m.velocity_world for m in o], float).reshape(-1, 3))
+        np.savez(self.tmp / "camera.npz", t=np.array([c[0] for c in self.camera], float),
+                 K=np.array([c[1] for c in self.camera], float).reshape(-1, 3, 3),
+                 T_world_camera=np.array([c[2] for c in self.camera], float).reshape(-1, 4, 4))
+        spans = np.array(self.lidar, float).reshape(-1, 3)
+        np.savez(self.tmp / "lidar.npz", t_start=spans[:, 0], t_end=spans[:, 1], t_arrival=spans[:, 2])
+        meta = {"format": FORMAT, "version": VERSION, "T_base_lidar": self.T_base_lidar.tolist(),
+                "counts": {"odometry": len(o), "camera": len(self.camera), "lidar": len(self.lidar)},
+                "source": self.source, "truth": self.truth}
+        if self.truth:
+            meta["classes"] = {"surface": {int(s): s.name.lower() for s in Surface},
+                               "traversability": {int(c): c.name.lower() for c in Traversability}}
+        (self.tmp / "log.json").write_text(json.dumps(meta, indent=1))
+        shutil.rmtree(self.out, ignore_errors=True)
+        self.tmp.rename(self.out)
+        return self.out
+
+    def abort(self) -> None:
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path, source: dict | None = None,
+                 progress: Callable[[float], None] | None = None) -> Path:
+    """Drive the autopilot for ``seconds`` of simulated time (or to the route's end) and log everything;
+    ``progress`` gets the simulated time after each camera frame."""
+    drive = Drive(world, spec)
+    writer = LogWriter(out, drive.sim.lidar_mount(),
+                       dict(source or {}, seconds=seconds, seed=spec.seed, world_seed=world.spec.seed),
+                       truth=spec.truth and spec.camera is not None)
+    try:
+        for m in drive.run(seconds):
+            writer.add(m, arrival_t=drive.sim.time)
+            if progress is not None and isinstance(m, FrameWithTruth):
+                progress(m.frame.t)
+        return writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+    finally:
+        drive.close()

@@ -1,0 +1,93 @@
+"""A recorded drive is a sensor log that ``alter`` replays to the very labels a live run makes, and that
+pretraining reads; broken logs are refused with a message naming the file."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from alter.learner import LearnerConfig
+from alter.log import LogError, SensorLog, labelled_frames
+from alter.model.buffers import BufferConfig
+from alter.model.encoder import FrozenEncoder
+from alter.model.frame_cache import FrameCache, ModelInput
+from alter.model.trainer import TrainConfig
+from alter.pretrain import pretrain
+from scenarios.cli import main
+from scenarios.closed_loop import run_drive
+from sim.drive import DriveSpec
+from sim.recording import record_drive
+from sim.sensors.camera import CameraSpec
+from sim.vehicle.driver import DriverSpec
+
+SECONDS = 9.0
+SPEC = DriveSpec(camera_hz=2.0, camera=CameraSpec(native_width=256, native_height=188, width=128, height=96),
+                 driver=DriverSpec(target_speed_mps=8.0), seed=4)
+
+
+@pytest.fixture(scope="module")
+def live_and_log(small_world, tmp_path_factory):
+    labels: list = []
+    live = run_drive(small_world, SECONDS, {}, SPEC, labels_out=labels)
+    path = record_drive(small_world, SPEC, SECONDS, tmp_path_factory.mktemp("logs") / "forest")
+    return live, labels, SensorLog(path)
+
+
+def test_replayed_log_gives_the_live_labels_bit_for_bit(live_and_log):
+    live, labels, log = live_and_log
+    replayed = list(labelled_frames(log))
+    assert len(labels) >= 6 and len(replayed) == len(labels)
+    for (image, label), (r_image, r_cost) in zip(labels, replayed, strict=True):
+        assert r_image.t == image.t
+        assert np.array_equal(r_image.image, image.image)
+        assert np.array_equal(r_cost, label.cost, equal_nan=True)
+    assert np.isfinite(replayed[-1][1]).mean() > 0.05
+
+
+def test_log_holds_every_stream_and_the_truth(live_and_log):
+    live, _, log = live_and_log
+    assert len(log.camera["t"]) == len(live.frames)
+    assert np.array_equal(log.camera["T_world_camera"][3], live.frames[3].image.pose_camera_in_world)
+    assert len(log.lidar["t_end"]) == round(SECONDS * 10) and len(log.odometry["t"]) == round(SECONDS * 100)
+    with np.load(log.path / "truth" / "000003.npz") as truth:
+        assert np.array_equal(truth["cost"], live.frames[3].truth.cost, equal_nan=True)
+    assert log.meta["classes"]["surface"]["0"] == "trail" and log.meta["truth"]
+
+
+def test_pretraining_reads_a_log(live_and_log):
+    *_, log = live_and_log
+    config = LearnerConfig(train=TrainConfig(steps_per_cycle=2), buffers=BufferConfig(period_s=2.0, train_frames=3,
+                                                                                      val_frames=1))
+    heads = pretrain([labelled_frames(log)], FrameCache(FrozenEncoder(), ModelInput(128, 128)), config)
+    assert len(heads) >= 1
+
+
+def test_broken_logs_are_refused(live_and_log, tmp_path):
+    *_, log = live_and_log
+    with pytest.raises(LogError, match="no log.json"):
+        SensorLog(tmp_path)
+    bad = tmp_path / "bad"
+    shutil.copytree(log.path, bad, ignore=shutil.ignore_patterns("sweeps", "images", "truth"))
+    meta = json.loads((bad / "log.json").read_text())
+    (bad / "log.json").write_text(json.dumps(dict(meta, version=9)))
+    with pytest.raises(LogError, match="version 9"):
+        SensorLog(bad)
+    (bad / "log.json").write_text(json.dumps(dict(meta, counts=dict(meta["counts"], lidar=3))))
+    with pytest.raises(LogError, match="lidar.npz: t_start has 90 entries, log.json counts 3"):
+        SensorLog(bad)
+    (bad / "log.json").write_text(json.dumps(meta))
+    with pytest.raises(LogError, match="000000.npz: unreadable sweep"):
+        next(m for m in SensorLog(bad).messages() if not hasattr(m, "pose_base_in_world"))
+
+
+def test_record_command_writes_a_log(tmp_path, capsys):
+    out = tmp_path / "hill"
+    assert main(["record", "--biome", "hill", "--seconds", "1.5", "--out", str(out), "--width", "64",
+                 "--height", "48", "--quiet"]) == 0
+    assert "3 images, 15 sweeps" in capsys.readouterr().out
+    assert len(SensorLog(out).camera["t"]) == 3 and not (tmp_path / "hill.partial").exists()
+    assert main(["record", "--biome", "nowhere", "--seconds", "1", "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert not (tmp_path / "x").exists()
