@@ -212,6 +212,10 @@ def run_bench(what: str, json_path: Path | None, quick: bool = False) -> int:
         from scenarios.bench_learn import bench_learn
 
         figures = bench_learn(quick=quick)
+    elif what == "gym":
+        from scenarios.bench_gym import bench_gym
+
+        figures = bench_gym(quick=quick)
     else:
         figures = {"sim": bench_sim, "labels": bench_labels}[what](quick=quick)
     text = json.dumps(figures, indent=2)

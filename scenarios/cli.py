@@ -148,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--quiet", action="store_true", help="no progress bar")
     rec.set_defaults(func=_record)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
-    b.add_argument("what", choices=["sim", "labels", "learn"])
+    b.add_argument("what", choices=["sim", "labels", "learn", "gym"])
     b.add_argument("--json", help="also write the figures to this file")
     b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
     b.set_defaults(func=_bench)
