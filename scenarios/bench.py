@@ -64,7 +64,7 @@ def _physics_rtf(drive: Drive, sim_s: float) -> float:
     steps = int(sim_s / drive.sim.dt)
     t0 = time.perf_counter()
     for _ in range(steps):
-        drive._control()
+        drive._control(None)
         drive.sim.step()
     return steps * drive.sim.dt / (time.perf_counter() - t0)
 
