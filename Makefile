@@ -8,7 +8,7 @@ APT_PACKAGES := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libusb-1.0-0
 export MUJOCO_GL ?= osmesa
 export PYOPENGL_PLATFORM ?= osmesa
 
-.PHONY: setup system-deps demo test test-all bench lint clean
+.PHONY: setup system-deps demo test test-all bench lint clean update-baseline
 
 setup: $(STAMP)
 
@@ -37,6 +37,9 @@ test: setup
 
 test-all: setup
 	$(BIN)/python -m pytest -q -m "slow or not slow"
+
+update-baseline: setup
+	$(BIN)/alter-sim gate --update --quiet
 
 bench: setup
 	$(BIN)/alter-sim bench sim --json out/bench/sim.json

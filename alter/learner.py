@@ -21,7 +21,7 @@ from alter.frames import CameraImage
 from alter.model.buffers import BufferBuilder, BufferConfig
 from alter.model.decoder import DEFAULT_WIDTHS, UNetDecoder
 from alter.model.device import autocast
-from alter.model.ensemble import Ensemble, EnsembleConfig, Head, Published
+from alter.model.ensemble import Ensemble, EnsembleConfig, Head, Published, cosine_distance
 from alter.model.frame_cache import FrameCache
 from alter.model.trainer import EncodedFrame, TrainConfig, train_cycle, update_usable
 
@@ -39,6 +39,9 @@ class LearnerConfig:
     publish_latency_s: float = 10.0
     """A head trained on a buffer serves only this long (simulated s) after the buffer was ready."""
     inference_frames: int = 10
+    camera_guard: bool = True
+    """The newest frame alone must also lie within CD_LiDAR of the serving head, so a failed camera falls back
+    to LiDAR at once rather than when it fills half of the 10-frame window (ours; False: the paper's rule)."""
     usable_window_s: float = 20.0
     adapt: bool = True
     model_selection: bool = True
@@ -146,7 +149,12 @@ class AlterLearner:
         if not self.config.model_selection:
             head = self.ensemble.heads[0] if self.ensemble.heads else None
             return head if head is not None and head.published is not None else None
-        return self.ensemble.for_inference(torch.stack(list(self.window)), now)
+        head = self.ensemble.for_inference(torch.stack(list(self.window)), now)
+        if head is not None and self.config.camera_guard:
+            newest = cosine_distance(frame.embedding.cpu()[None], head.published.bank)
+            if newest >= self.ensemble.config.cd_lidar:
+                return None
+        return head
 
     @torch.no_grad()
     def predict(self, image: CameraImage, now: float, lidar_view: Callable[[], np.ndarray]) -> Prediction:

@@ -100,6 +100,28 @@ def _record(args: argparse.Namespace) -> int:
     return 0
 
 
+def _gate(args: argparse.Namespace) -> int:
+    from scenarios import gate
+
+    runs = gate.run_gate(Path(args.out), progress=not args.quiet)
+    current = {n: gate.figures(m) for n, m in runs.items()}
+    checks = gate.orderings(runs)
+    for what, (ok, numbers) in checks.items():
+        print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
+    if args.update:
+        old = gate.load_baseline() if gate.BASELINE.is_file() else {}
+        gate.write_baseline(runs)
+        changes = gate.diff_lines(old, current)
+        print("\n".join(changes) if changes else "gate: the baseline is unchanged")
+        print(f"gate: wrote {gate.BASELINE} ({len(changes)} figure(s) changed); commit it with the change")
+        return 0
+    problems = gate.compare(gate.load_baseline(), current)
+    for p in problems:
+        print(f"  REGRESSION {p}")
+    print(f"gate: {len(problems)} figure(s) out of tolerance" if problems else "gate: every figure within tolerance")
+    return 1 if problems else 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
@@ -147,6 +169,11 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
     rec.add_argument("--quiet", action="store_true", help="no progress bar")
     rec.set_defaults(func=_record)
+    g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
+    g.add_argument("--update", action="store_true", help="rewrite scenarios/ci_baseline.json and print the diff")
+    g.add_argument("--out", default="out/gate", help="run directories")
+    g.add_argument("--quiet", action="store_true", help="no progress bars")
+    g.set_defaults(func=_gate)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
     b.add_argument("what", choices=["sim", "labels", "learn", "gym"])
     b.add_argument("--json", help="also write the figures to this file")

@@ -38,10 +38,17 @@ def learner_config(sc: Scenario) -> LearnerConfig:
                                            precision=t.precision), seed=sc.seed)
 
 
+def pretrain_config(sc: Scenario) -> LearnerConfig:
+    """The learner settings of offline pretraining: the run's, with the pretraining step budget."""
+    cfg = learner_config(sc)
+    return dataclasses.replace(cfg, train=dataclasses.replace(
+        cfg.train, steps_per_cycle=sc.training.pretrain_steps_per_cycle, train_seconds=None))
+
+
 def build_learners(sc: Scenario, cache: FrameCache, log=print, progress: bool = True) -> dict:
     """One learner per method of the scenario (the labels themselves need none)."""
     cfg = learner_config(sc)
-    heads = pretrained_heads(sc.pretrained, cache, cfg, log, progress) if sc.pretrained else None
+    heads = pretrained_heads(sc.pretrained, cache, pretrain_config(sc), log, progress) if sc.pretrained else None
     make = {"alter": lambda: AlterLearner(cache, cfg, heads),
             "alter_no_ms": lambda: AlterLearner(cache, dataclasses.replace(cfg, model_selection=False), heads),
             "alter_no_adapt": lambda: AlterLearner(cache, dataclasses.replace(cfg, adapt=False), heads),

@@ -99,6 +99,9 @@ class Training(Strict):
 
     steps_per_cycle: int = Field(30, ge=0, le=10_000)
     train_seconds: float | None = Field(None, ge=0)
+    pretrain_steps_per_cycle: int = Field(30, ge=1, le=10_000)
+    """Optimizer steps per cycle of the offline pretraining of the starting heads (not bound by the online
+    10 s budget; the default keeps it equal to the online one)."""
     precision: Literal["auto", "fp32", "bf16"] = "auto"
 
 

@@ -48,12 +48,12 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str) -> str:
     from alter.model.encoder import FrozenEncoder
     from alter.model.frame_cache import FrameCache, ModelInput
     from scenarios.pretrained import pretrained_heads
-    from scenarios.runner import learner_config
+    from scenarios.runner import pretrain_config
 
     torch.set_num_threads(threads)
     sc = load_scenario(like)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
-    pretrained_heads(list(names), cache, learner_config(sc), log=lambda s: None, show_progress=False)
+    pretrained_heads(list(names), cache, pretrain_config(sc), log=lambda s: None, show_progress=False)
     return "+".join(names)
 
 

@@ -29,6 +29,10 @@ from sim.world.route import RouteSpec, Segment
 from sim.world.terrain import TerrainSpec
 from sim.world.world import World, WorldSpec
 
+pytestmark = pytest.mark.slow
+"""~4 minutes: make test-all. In make test, the regression gate (test_regression_gate.py) checks adaptation,
+fallback and determinism on the CI scenarios."""
+
 SPEC = DriveSpec(camera_hz=1.4, camera=CameraSpec(native_width=512, native_height=375, width=256, height=192),
                  driver=DriverSpec(target_speed_mps=8.0))
 MODEL_INPUT = ModelInput(256, 192)

@@ -1,4 +1,5 @@
-"""``alter-sim run`` on a tiny scenario: every method scored, every file of the run directory written."""
+"""``alter-sim run`` on a tiny scenario: every method scored, every file of the run directory written, and
+the same scenario and seed twice give the same metrics.json (wall times aside)."""
 
 from __future__ import annotations
 
@@ -16,12 +17,19 @@ TINY = {"name": "tiny", "seed": 2, "route": [{"biome": "forest", "length_m": 120
         "evaluation": [{"start_s": 6, "end_s": 20}], "training": {"steps_per_cycle": 5}}
 
 
-def test_tiny_scenario_writes_a_complete_report(tmp_path, capsys):
+def _without_wall_times(metrics: dict) -> str:
+    return json.dumps({k: v for k, v in metrics.items() if k not in ("wall_s", "realtime_factor")}, sort_keys=True)
+
+
+def test_tiny_scenario_writes_a_complete_report_and_repeats_exactly(tmp_path, capsys):
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(TINY))
     out = tmp_path / "run"
     assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    assert main(["run", str(path), "--out", str(tmp_path / "again"), "--quiet"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
+    again = json.loads((tmp_path / "again" / "metrics.json").read_text())
+    assert _without_wall_times(metrics) == _without_wall_times(again), "one scenario and seed, one result"
     assert metrics["seed"] == 2 and metrics["scenario"]["name"] == "tiny" and metrics["sim_s"] > 19
     assert metrics["realtime_factor"] > 0 and metrics["wall_s"] > 0
     for name in ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels"):

@@ -1,13 +1,18 @@
 """Property-based: random mutations of a valid scenario file (wrong types, missing keys, out-of-range numbers,
 unknown faults, truncated YAML, binary junk) always end in a ScenarioError naming the file, never in
-another exception, and never write anything."""
+another exception; ``alter-sim run`` on them exits 2 with a one-line error and no traceback, and never writes
+an output directory."""
 
 from __future__ import annotations
+
+import contextlib
+import io
 
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from scenarios.cli import main
 from scenarios.schema import ScenarioError, load_scenario
 
 VALID = {"name": "fuzz", "seed": 0, "route": [{"biome": "forest", "sequence": 1, "length_m": 300}],
@@ -35,6 +40,7 @@ def _drop(doc, path):
 
 
 def _check(tmp_path, text: bytes | str) -> None:
+    """A file the loader refuses also makes ``alter-sim run`` exit 2 with one line, writing nothing."""
     path = tmp_path / "fuzz.yaml"
     path.write_bytes(text if isinstance(text, bytes) else text.encode())
     before = sorted(p.name for p in tmp_path.iterdir())
@@ -42,6 +48,10 @@ def _check(tmp_path, text: bytes | str) -> None:
         load_scenario(path)
     except ScenarioError as exc:
         assert str(path) in str(exc) and "\n" not in str(exc).strip()
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            assert main(["run", str(path), "--out", str(tmp_path / "run"), "--quiet"]) == 2
+        assert err.getvalue().count("\n") == 1 and "Traceback" not in err.getvalue()
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 
 
