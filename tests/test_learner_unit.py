@@ -4,6 +4,7 @@ all inference serves the LiDAR view."""
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from alter.frames import CameraImage
 from alter.learner import LIDAR, AlterLearner
@@ -25,3 +26,14 @@ def test_empty_labels_are_not_buffered_and_no_head_means_lidar():
     view = np.full((96, 256), 4.0, np.float32)
     p = learner.predict(_image(20.0), 20.0, lambda: view)
     assert p.source == LIDAR and p.cost is view and p.head_id is None
+
+
+def test_frame_cache_tells_two_images_of_one_time_apart():
+    cache = FrameCache(FrozenEncoder(), ModelInput(256, 192))
+    a, b = _image(1.0), _image(2.0)
+    b_at_1 = CameraImage(1.0, b.image, b.K, b.pose_camera_in_world)
+    first = cache.encode(a)
+    assert cache.encode(a) is first, "the same image is encoded once"
+    other = cache.encode(b_at_1)
+    assert other is not first and not torch.equal(other.embedding, first.embedding)
+    assert torch.equal(other.embedding, cache.encode(b).embedding)

@@ -33,10 +33,10 @@ def test_the_comparison_catches_a_drop(runs):
 
 HOLDS = ["ci_forest_to_hill_dropout: ALTER above ALTER w/o adaptation (mIoU-H)",
          "ci_forest_to_hill_dropout: LiDAR fallback during the dropout",
-         "ci_forest_to_hill_dropout: a visual head serves again within 15 s after"]
-DOES_NOT_HOLD_YET = ["ci_forest_to_hill_dropout: ALTER above LiDAR-only (mIoU-H)",
-                     "ci_hill_to_forest: ALTER above LiDAR-only (mIoU-H)",
-                     "ci_hill_to_forest: ALTER above ALTER w/o adaptation (mIoU-H)"]
+         "ci_forest_to_hill_dropout: a visual head serves again within 15 s after",
+         "ci_hill_to_forest: ALTER above ALTER w/o adaptation (mIoU-H)",
+         "ci_hill_to_forest: ALTER above LiDAR-only (mIoU-H)"]
+DOES_NOT_HOLD_YET = ["ci_forest_to_hill_dropout: ALTER above LiDAR-only (mIoU-H)"]
 
 
 @pytest.mark.parametrize("what", HOLDS)
@@ -45,9 +45,9 @@ def test_ordering_holds(runs, what):
     assert ok, f"{what}: {numbers}"
 
 
-@pytest.mark.xfail(strict=True, reason="at CI size (256x192, 8 m/s, 32 s of pretraining) ALTER stays below "
-                   "LiDAR-only's interpolated mIoU-H, and on hill -> forest its adapted head (flagged unusable "
-                   "after one cycle) scores below the frozen one; strict: when one starts to hold, move it to HOLDS")
+@pytest.mark.xfail(strict=True, reason="at CI size (256x192, 8 m/s, 32 s of pretraining) ALTER on forest -> hill "
+                   "stays below LiDAR-only's interpolated mIoU-H (0.333 vs 0.419); strict: when it starts to hold, "
+                   "move it to HOLDS")
 @pytest.mark.parametrize("what", DOES_NOT_HOLD_YET)
 def test_ordering_not_yet_reached(runs, what):
     ok, numbers = gate.orderings(runs)[what]

@@ -4,6 +4,7 @@ learners (ALTER and its variants) can share one cache, so a frame is encoded onc
 
 from __future__ import annotations
 
+import zlib
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -59,6 +60,8 @@ class FrameCache:
     def __init__(self, encoder: FrozenEncoder, model_input: ModelInput = ModelInput(), capacity: int = 96) -> None:
         self.encoder, self.input, self.capacity = encoder, model_input, capacity
         self._frames: OrderedDict[float, EncodedFrame] = OrderedDict()
+        self._prints: dict[float, int] = {}
+        """Image fingerprint per time: a different image at a time seen before is encoded afresh."""
 
     @property
     def device(self) -> torch.device:
@@ -66,13 +69,14 @@ class FrameCache:
 
     def encode(self, image: CameraImage) -> EncodedFrame:
         """The frame of this image, encoding it on first sight."""
-        frame = self._frames.get(image.t)
-        if frame is None:
+        frame, print_ = self._frames.get(image.t), zlib.crc32(np.ascontiguousarray(image.image).data)
+        if frame is None or self._prints.get(image.t) != print_:
             feats, emb = encode(self.encoder, self.input.crop(image.image)[None])
             frame = EncodedFrame(image.t, [f[0] for f in feats], emb[0])
-            self._frames[image.t] = frame
+            self._frames.pop(image.t, None)
+            self._frames[image.t], self._prints[image.t] = frame, print_
             while len(self._frames) > self.capacity:
-                self._frames.popitem(last=False)
+                self._prints.pop(self._frames.popitem(last=False)[0], None)
         return frame
 
     def get(self, t: float) -> EncodedFrame | None:
