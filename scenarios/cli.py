@@ -82,8 +82,7 @@ def _record(args: argparse.Namespace) -> int:
     if args.seconds <= 0 or args.hz <= 0 or args.speed <= 0 or min(args.width, args.height) < 16:
         raise ValueError("--seconds, --hz and --speed must be positive and the image at least 16x16")
     world = World(WorldSpec(route=drive_route(args.biome, args.seconds, args.speed), seed=args.seed))
-    camera = CameraSpec(native_width=2 * args.width, native_height=round(args.height * 750 / 384), width=args.width,
-                        height=args.height)
+    camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
                      truth=not args.no_truth, seed=args.seed)
     source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,

@@ -30,8 +30,7 @@ def world_for(sc: Scenario) -> World:
 def drive_spec_for(sc: Scenario, truth: bool = True) -> DriveSpec:
     """Camera rendered at twice its output size (as the default 1024x750 -> 512x384), LiDAR and autopilot."""
     c = sc.camera
-    camera = CameraSpec(native_width=2 * c.width, native_height=round(c.height * 750 / 384), width=c.width,
-                        height=c.height)
+    camera = CameraSpec.for_output(c.width, c.height)
     lidar = LidarSpec(rpm=sc.lidar.rpm, range_noise_m=sc.lidar.range_noise_m)
     return DriveSpec(camera_hz=c.hz, camera=camera, lidar=lidar, driver=DriverSpec(target_speed_mps=sc.speed_mps),
                      truth=truth, seed=sc.seed)

@@ -101,8 +101,7 @@ class OffroadDriveEnv(gym.Env):
         self.time_limit_s, self.render_mode = time_limit_s, render_mode
         self.progress_weight, self.cost_weight, self.crash_penalty = progress_weight, cost_weight, crash_penalty
         self.metadata = dict(self.metadata, render_fps=control_hz)
-        self.camera_spec = CameraSpec(native_width=2 * width, native_height=round(height * 750 / 384), width=width,
-                                      height=height)
+        self.camera_spec = CameraSpec.for_output(width, height)
         self.drive_spec = DriveSpec(camera_hz=control_hz, camera=self.camera_spec if camera else None,
                                     lidar=LidarSpec() if lidar else None, truth=self.use_truth)
         self.steps_per_action = max(int(round(1.0 / (control_hz * 0.005))), 1)
@@ -139,7 +138,7 @@ class OffroadDriveEnv(gym.Env):
         self._odometry = self.faults.odometry_sample(self.drive.odometry.measure(0.0, sim.chassis_pose(),
                                                                                  sim.velocity()))
         self._frame = self.drive.capture() if self.use_camera else None
-        return self._observation(), self._info(0.0, 0.0, 0.0, "")
+        return self._observation(), self._info(0.0, 0.0, 0.0, "", route_m=self._last_s)
 
     def _build(self, segments: tuple[Segment, ...], world_seed: int, sensor_seed: int) -> None:
         key = (segments, world_seed)
@@ -213,7 +212,7 @@ class OffroadDriveEnv(gym.Env):
                   else "off_map" if not np.isfinite(wheel).any() else "route_end" if self.drive.finished() else "")
         crash = -self.crash_penalty if reason in ("crash", "rollover") else 0.0
         truncated = not reason and sim.time >= self.time_limit_s - 1e-9
-        info = self._info(progress, cost, crash, reason, wheel, hit)
+        info = self._info(progress, cost, crash, reason, wheel, hit, s)
         return self._observation(), progress + cost + crash, bool(reason), truncated, info
 
     # -- observation, info, rendering --------------------------------------------------------------------
@@ -227,10 +226,10 @@ class OffroadDriveEnv(gym.Env):
         return obs
 
     def _info(self, progress: float, cost: float, crash: float, reason: str, wheel: np.ndarray | None = None,
-              hit: float = 0.0) -> dict[str, Any]:
+              hit: float = 0.0, route_m: float = 0.0) -> dict[str, Any]:
         sim = self.drive.sim
         info: dict[str, Any] = {
-            "t": sim.time, "pose": sim.chassis_pose(), "route_m": self._route_s(),
+            "t": sim.time, "pose": sim.chassis_pose(), "route_m": route_m,
             "cross_track_m": self.drive.driver.cross_track_error(sim.chassis_pose()[:2, 3]),
             "speed_mps": sim.speed(), "reward_progress": progress, "reward_cost": cost, "reward_crash": crash,
             "wheel_cost": np.nan_to_num(ground_cost(self.world, sim.wheel_centres()) if wheel is None else wheel,

@@ -29,6 +29,12 @@ class CameraSpec:
     draw_distance_m: float = 260.0
     haze: bool = True
 
+    @classmethod
+    def for_output(cls, width: int, height: int) -> CameraSpec:
+        """An output of ``width`` x ``height`` pixels rendered at twice its width and the default 1024x750
+        aspect (as 1024x750 -> 512x384), the supersampling every drive uses."""
+        return cls(native_width=2 * width, native_height=round(height * 750 / 384), width=width, height=height)
+
 
 @dataclass(frozen=True)
 class CameraFrame:
