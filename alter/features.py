@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy.sparse import coo_matrix
 
 from alter.config import FeatureConfig
 from alter.voxel_map import VoxelSnapshot, covariance_from_sums, pack
@@ -108,11 +107,10 @@ def pillar_planarity(snap: VoxelSnapshot, pillar: np.ndarray, ground: np.ndarray
     m = snap.n[ok].astype(np.float64)
     st = snap.stats[ok].astype(np.float64)
     dz = zc[ok] - g[ok]
-    cols = np.column_stack([m, st[:, 0], st[:, 1], st[:, 2] + m * dz, st[:, 3], st[:, 4],
-                            st[:, 5] + 2 * dz * st[:, 2] + m * dz**2, st[:, 6], st[:, 7] + dz * st[:, 0],
-                            st[:, 8] + dz * st[:, 1]])
-    agg = coo_matrix((np.ones(len(m)), (pillar[ok], np.arange(len(m)))), shape=(size * size, len(m))).tocsr()
-    summed = agg @ cols
+    cols = (m, st[:, 0], st[:, 1], st[:, 2] + m * dz, st[:, 3], st[:, 4], st[:, 5] + 2 * dz * st[:, 2] + m * dz**2,
+            st[:, 6], st[:, 7] + dz * st[:, 0], st[:, 8] + dz * st[:, 1])
+    cell = pillar[ok]
+    summed = np.stack([np.bincount(cell, weights=c, minlength=size * size) for c in cols], 1)
     n, total = summed[:, 0], summed[:, 1:]
     out = np.full(size * size, np.nan)
     enough = n >= cfg.planarity_points

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,6 +48,10 @@ class LearnerConfig:
     model_selection: bool = True
     min_labelled_fraction: float = 0.01
     """Labels covering less of the image than this carry no lesson (a LiDAR dropout): not buffered."""
+    background_training: bool = field(default=True, repr=False)
+    """Train on a worker thread while the stream goes on, as the real system trains beside the drive; the
+    result is awaited when it is due (publication, or the next cycle), so outcomes are the same either way
+    (and it is left out of the repr that keys cached heads)."""
     seed: int = 0
 
 
@@ -76,6 +81,20 @@ class CycleRecord:
     losses: list[float]
     usable_loss: float
     publish_at: float
+    """The losses and usable loss are filled in when the cycle's training ends (see ``AlterLearner.wait``)."""
+
+
+_WORKERS: dict[int, ThreadPoolExecutor] = {}
+
+
+def _training_worker() -> ThreadPoolExecutor:
+    """One training thread per torch thread count, shared by the learners of a process so that their
+    cycles queue rather than compete for the cores; it runs torch with the caller's thread count."""
+    n = torch.get_num_threads()
+    if n not in _WORKERS:
+        _WORKERS[n] = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=torch.set_num_threads,
+                                         initargs=(n,))
+    return _WORKERS[n]
 
 
 class AlterLearner:
@@ -93,7 +112,7 @@ class AlterLearner:
         self.buffers = BufferBuilder(config.buffers, np.random.default_rng([config.seed, 11]))
         self.recent: deque[EncodedFrame] = deque()
         self.window: deque[torch.Tensor] = deque(maxlen=config.inference_frames)
-        self.pending: list[tuple[float, Head, Published]] = []
+        self.pending: list[tuple[float, Head, Future[Published]]] = []
         self.cycles: list[CycleRecord] = []
 
     # --- learning -------------------------------------------------------------------------------------
@@ -109,17 +128,33 @@ class AlterLearner:
         buffer = self.buffers.add(frame, now)
         if buffer is None or not buffer.train:
             return None
+        self.wait()  # the previous cycle's head may be trained again or copied now
         val = torch.stack([f.embedding for f in buffer.selection_val]).cpu()
         distances = self.ensemble.distances(val)
         head, new = self._head_for(val, now)
-        losses = train_cycle(head, buffer.train, self.config.train)
         head.remember(torch.stack([f.embedding for f in buffer.train]), self.config.ensemble.bank_size)
-        usable_loss = update_usable(head, list(self.recent), self.config.train)
-        publish_at = now + self.config.publish_latency_s
-        self.pending.append((publish_at, head, head.snapshot()))
-        record = CycleRecord(now, head.id, new, distances, losses, usable_loss, publish_at)
+        record = CycleRecord(now, head.id, new, distances, [], float("nan"), now + self.config.publish_latency_s)
+        job = (head, buffer.train, list(self.recent), record)
+        if self.config.background_training:
+            result = _training_worker().submit(self._train, *job)
+        else:
+            result = Future()
+            result.set_result(self._train(*job))
+        self.pending.append((record.publish_at, head, result))
         self.cycles.append(record)
         return record
+
+    def _train(self, head: Head, frames: list[EncodedFrame], recent: list[EncodedFrame],
+               record: CycleRecord) -> Published:
+        """One cycle's training and usability check; returns the head as it will be published."""
+        record.losses = train_cycle(head, frames, self.config.train)
+        record.usable_loss = update_usable(head, recent, self.config.train)
+        return head.snapshot()
+
+    def wait(self) -> None:
+        """Block until every cycle started so far has finished training (re-raising its error, if any)."""
+        for _, _, result in self.pending:
+            result.result()
 
     def _head_for(self, val: torch.Tensor, now: float) -> tuple[Head, bool]:
         if not self.ensemble.heads:
@@ -135,7 +170,8 @@ class AlterLearner:
     def _publish_due(self, now: float) -> None:
         due = [p for p in self.pending if p[0] <= now]
         self.pending = [p for p in self.pending if p[0] > now]
-        for _, head, snap in due:
+        for _, head, result in due:
+            snap = result.result()
             if head in self.ensemble.heads:
                 head.published = snap
 

@@ -67,6 +67,12 @@ class AlterPipeline:
 
         return {name: learner.predict(image, self.now, lidar_view) for name, learner in self.learners.items()}
 
+    def wait(self) -> None:
+        """Block until every learner's training started so far has ended (call at the end of a log)."""
+        for learner in self.learners.values():
+            if hasattr(learner, "wait"):
+                learner.wait()
+
     def feed(self, message: Message) -> dict[str, Prediction]:
         """Hand one log message to the pipeline; an image returns every learner's prediction, else {}."""
         if isinstance(message, PoseStamped):

@@ -30,8 +30,10 @@ def pretrain(sequences: Sequence[Iterable[tuple[CameraImage, np.ndarray]]], cach
             shifted = dataclasses.replace(image, t=image.t + offset)
             record = learner.add_label(shifted, cost, shifted.t + label_delay_s)
             if record is not None and progress is not None:
+                learner.wait()
                 progress(record)
             end = shifted.t
+    learner.wait()
     if not learner.ensemble.heads:
         raise ValueError("pretraining saw too few labelled frames to fill one training buffer")
     return learner.ensemble.heads

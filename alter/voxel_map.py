@@ -122,8 +122,8 @@ class VoxelMap:
 
     def _inside(self, idx: np.ndarray) -> np.ndarray:
         half = np.array([self.nxy // 2, self.nxy // 2, self.nz // 2])
-        rel = idx - self.centre_idx
-        return np.all((rel >= -half) & (rel < half), axis=1)
+        rel = (idx - (self.centre_idx - half)).view(np.uint64)  # negative offsets wrap to huge: outside
+        return (rel[:, 0] < 2 * half[0]) & (rel[:, 1] < 2 * half[1]) & (rel[:, 2] < 2 * half[2])
 
     def _take(self, count: int) -> np.ndarray:
         while sum(len(f) for f in self.free) < count:
@@ -151,7 +151,7 @@ class VoxelMap:
 
     def _accumulate(self, pts: np.ndarray, idx: np.ndarray, t: float) -> None:
         keys = pack(idx)
-        order = np.argsort(keys, kind="stable")
+        order = np.argsort(keys)  # not stable: ties only reorder a voxel's own sum, deterministically
         keys, pts, idx = keys[order], pts[order], idx[order]
         start = np.r_[0, np.nonzero(np.diff(keys))[0] + 1]
         ukeys, uidx = keys[start], idx[start]

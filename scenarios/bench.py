@@ -206,9 +206,14 @@ def bench_labels(quick: bool = False) -> dict:
     return figures
 
 
-def run_bench(what: str, json_path: Path | None, quick: bool = False) -> int:
+def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: str = "forest_seq1",
+              seconds: float | None = None) -> int:
     """Run a benchmark, print its JSON and optionally write it to ``json_path``."""
-    if what == "learn":
+    if what == "loop":
+        from scenarios.bench_loop import bench_loop
+
+        figures = bench_loop(scenario, seconds, quick=quick)
+    elif what == "learn":
         from scenarios.bench_learn import bench_learn
 
         figures = bench_learn(quick=quick)

@@ -65,6 +65,7 @@ def _speeds(quick: bool) -> dict:
     for im, cost in frames:
         t0 = time.perf_counter()
         if learner.add_label(im, cost, im.t + 5.0) is not None:
+            learner.wait()
             cycles.append(time.perf_counter() - t0)
     head = learner.ensemble.heads[0]
     head.published = Published(head.decoder, head.bank, usable=True)  # serve it, whatever its loss

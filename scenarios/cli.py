@@ -124,7 +124,8 @@ def _gate(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
-    return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick)
+    return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
+                     scenario=args.scenario, seconds=args.seconds)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -174,9 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--quiet", action="store_true", help="no progress bars")
     g.set_defaults(func=_gate)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
-    b.add_argument("what", choices=["sim", "labels", "learn", "gym"])
+    b.add_argument("what", choices=["sim", "labels", "learn", "gym", "loop"])
     b.add_argument("--json", help="also write the figures to this file")
     b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
+    b.add_argument("--scenario", default="forest_seq1", help="loop: the scenario (catalog name or YAML path)")
+    b.add_argument("--seconds", type=float, default=None,
+                   help="loop: simulated seconds (longer than the scenario stretches its route)")
     b.set_defaults(func=_bench)
     return parser
 

@@ -35,21 +35,27 @@ class FrameRecord:
 @dataclass
 class DriveResult:
     frames: list[FrameRecord]
+    """Every frame of the drive (empty unless kept)."""
     labels: list[tuple[CameraImage, ImageLabel]]
-    """Every near-to-far label produced, with its image."""
+    """Every near-to-far label produced, with its image (empty unless kept)."""
     pipeline: AlterPipeline
+    sim_s: float
+    """Simulated time of the last camera frame (s)."""
 
 
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
-              faults: FaultSchedule | None = None, labels_out: list | None = None) -> DriveResult:
+              faults: FaultSchedule | None = None, labels_out: list | None = None, keep: bool = True,
+              on_labels: Callable[[list], None] | None = None) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
-    faults change what ALTER gets, never the truth. Labels are appended to ``labels_out`` (if
-    given) as they become ready."""
+    faults change what ALTER gets, never the truth. Labels go to ``on_labels`` and are appended to
+    ``labels_out`` (if given) as they become ready. ``keep=False`` holds no frame or label in the result,
+    so memory stays flat however long the drive (each frame's image and truth take ~4 MB at 512x384)."""
     drive = Drive(world, spec)
     faults = faults if faults is not None else FaultSchedule()
     pipe = AlterPipeline(NearToFarLabeler(lidar_extrinsic(drive.sim)), learners)
     frames, labels = [], ([] if labels_out is None else labels_out)
+    sim_s = 0.0
     try:
         for m in drive.run(seconds):
             if isinstance(m, OdometrySample):
@@ -59,15 +65,22 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
             elif isinstance(m, LidarScan):
                 for scan in faults.lidar_scans(m, m.t_end):
                     pipe.add_sweep(to_sweep(scan))
-                labels.extend(pipe.take_labels())
+                fresh = pipe.take_labels()
+                if fresh and on_labels is not None:
+                    on_labels(fresh)
+                if keep or labels_out is not None:
+                    labels.extend(fresh)
             else:
                 image = to_image(faults.camera_frame(m.frame))
                 s = drive.route_position_m
                 record = FrameRecord(image, m.truth, pipe.add_image(image), s,
                                      world.spec.route.segment_index_at(s))
-                frames.append(record)
+                sim_s = image.t
+                if keep:
+                    frames.append(record)
                 if on_frame is not None:
                     on_frame(record)
+        pipe.wait()
     finally:
         drive.close()
-    return DriveResult(frames, labels, pipe)
+    return DriveResult(frames, labels, pipe, sim_s)

@@ -57,8 +57,10 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
                 bar.n = round(f.image.t, 1)
                 bar.refresh()
 
-            result = run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick)
-        sequences.append([(im, lab.cost) for im, lab in result.labels])
+            labels: list = []
+            run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick, labels_out=labels,
+                      keep=False)
+        sequences.append([(im, lab.cost) for im, lab in labels])
     log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
     # a cache of its own: frames are keyed by time, and the pretraining drives' times repeat the run's
     heads = pretrain(sequences, FrameCache(cache.encoder, cache.input), config, progress=lambda r: log(

@@ -9,6 +9,7 @@ import json
 import platform
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -154,8 +155,10 @@ class RunScoring:
                     s["costs"]["ssl_labels"] = label.cost
 
 
-def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress: bool = True) -> dict:
-    """Run a validated scenario and write its run directory; returns the metrics."""
+def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress: bool = True,
+                 observe: Callable[[FrameRecord], None] | None = None) -> dict:
+    """Run a validated scenario and write its run directory; returns the metrics. ``observe`` sees every
+    frame after it is scored (the loop benchmark samples memory there)."""
     from scenarios.report import write_report
 
     torch.manual_seed(sc.seed)
@@ -168,26 +171,19 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}] {postfix}")
     world = world_for(sc)
     wall0 = time.perf_counter()
-    labels: list = []
-    scored = [0]
-
-    def new_labels() -> list:
-        fresh = labels[scored[0]:]
-        scored[0] = len(labels)
-        return fresh
 
     def on_frame(f: FrameRecord) -> None:
         scoring.on_frame(f)
-        scoring.on_labels(new_labels())
         bar.n = round(f.image.t, 1)
         src = f.predictions["alter"].source if "alter" in f.predictions else "-"
         bar.set_postfix_str(f"RTF {f.image.t / max(time.perf_counter() - wall0, 1e-9):.2f}, ALTER: {src}")
+        if observe is not None:
+            observe(f)
 
-    result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc),
-                       labels_out=labels)
-    scoring.on_labels(new_labels())
+    result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc), keep=False,
+                       on_labels=scoring.on_labels)
     bar.close()
-    sim_s = result.frames[-1].image.t if result.frames else 0.0
+    sim_s = result.sim_s
     wall = time.perf_counter() - t_start
     drive_wall = time.perf_counter() - wall0
     metrics = {"scenario": sc.model_dump(mode="json"), "scenario_file": scenario_file, "seed": sc.seed,

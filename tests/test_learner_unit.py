@@ -7,9 +7,10 @@ import numpy as np
 import torch
 
 from alter.frames import CameraImage
-from alter.learner import LIDAR, AlterLearner
+from alter.learner import LIDAR, AlterLearner, LearnerConfig
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
+from alter.model.trainer import TrainConfig
 
 
 def _image(t: float) -> CameraImage:
@@ -37,3 +38,31 @@ def test_frame_cache_tells_two_images_of_one_time_apart():
     other = cache.encode(b_at_1)
     assert other is not first and not torch.equal(other.embedding, first.embedding)
     assert torch.equal(other.embedding, cache.encode(b).embedding)
+
+
+def _stream(background: bool) -> tuple[list, AlterLearner]:
+    """40 s of synthetic frames at 1.4 Hz, each labelled 5 s later, through a learner with a small budget."""
+    cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=4, l_usable=1e9), background_training=background)
+    learner = AlterLearner(FrameCache(FrozenEncoder(), ModelInput(256, 192)), cfg)
+    label = np.where(np.arange(256)[None, :] < 128, 1.0, 8.0).astype(np.float32).repeat(96, 0)
+    times = np.arange(0.0, 40.0, 1 / 1.4)
+    out = []
+    for t in times:
+        for tl in times[(times + 5.0 > t - 1 / 1.4) & (times + 5.0 <= t)]:
+            learner.add_label(_image(tl), label, t)
+        p = learner.predict(_image(t), t, lambda: np.zeros((96, 256), np.float32))
+        out.append((p.source, p.cost))
+    learner.wait()
+    return out, learner
+
+
+def test_background_training_changes_nothing_but_when_it_runs():
+    fg, a = _stream(False)
+    bg, b = _stream(True)
+    assert len(a.cycles) >= 2
+    assert [c.losses for c in a.cycles] == [c.losses for c in b.cycles] and all(len(c.losses) == 4 for c in b.cycles)
+    assert [c.usable_loss for c in a.cycles] == [c.usable_loss for c in b.cycles]
+    assert [s for s, _ in fg] == [s for s, _ in bg]
+    for (_, p), (_, q) in zip(fg, bg, strict=True):
+        np.testing.assert_array_equal(p, q)
+    assert {s for s, _ in bg} == {LIDAR, "head 0"}, "a head must serve (once published) for this to compare"

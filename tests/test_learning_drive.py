@@ -139,6 +139,7 @@ def _replay(run, seconds: float):
             now, im, cost = labels.pop(0)
             learner.add_label(im, cost, now)
         out.append(learner.predict(f.image, f.image.t, lambda: np.full((96, 256), np.nan, np.float32)))
+    learner.wait()
     return out, learner
 
 

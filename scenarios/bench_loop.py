@@ -1,0 +1,139 @@
+"""``alter-sim bench loop``: the whole closed loop (physics, camera, LiDAR, truth, labels, training,
+inference, scoring) on a scenario with ALTER alone, timed per stage, with process memory sampled along the
+drive. The pretrained heads are built (or loaded) before the clock starts; setting up the drive (compiling
+the MuJoCo model, the renderer) is timed on its own and left out of the real-time factor."""
+
+from __future__ import annotations
+
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import scenarios.runner as runner
+import sim.drive
+from alter.labels import NearToFarLabeler
+from alter.learner import AlterLearner
+from alter.model.encoder import FrozenEncoder
+from alter.model.frame_cache import FrameCache, ModelInput
+from scenarios.bench import peak_rss_mb
+from scenarios.closed_loop import FrameRecord
+from scenarios.pretrained import pretrained_heads
+from scenarios.schema import Scenario, load_scenario
+from scenarios.stage_clock import StageClock
+from sim.drive import Drive
+from sim.sensors.camera import Camera
+from sim.sensors.lidar import Lidar
+from sim.simulator import Simulator
+
+DEFAULT_SCENARIO = "forest_seq1"
+STAGES = ("physics", "render", "lidar", "truth", "labelling", "training", "encoder", "inference", "scoring",
+          "other")
+STAGE_NOTES = {
+    "physics": "MuJoCo steps and the autopilot",
+    "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
+    "lidar": "VLP-32C sweep ray cast with Open3D, motion, noise",
+    "truth": "per-pixel truth ray cast (class, range, cost)",
+    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels",
+    "training": "buffers, head selection, decoder training, usability check",
+    "encoder": "frozen EfficientNet-Lite0 encoding of each frame (cached, shared by inference and training)",
+    "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
+    "scoring": "metrics against truth",
+    "other": "the drive loop, sensor adapters, faults, progress",
+}
+
+
+def _targets() -> list[tuple[object, str, str]]:
+    """Which method each stage runs in; nested calls are charged to the innermost stage."""
+    return [(Simulator, "step", "physics"), (Drive, "_control", "physics"), (Camera, "render", "render"),
+            (Lidar, "scan", "lidar"), (sim.drive, "frame_truth", "truth"),
+            (NearToFarLabeler, "add_sweep", "labelling"), (NearToFarLabeler, "ready", "labelling"),
+            (AlterLearner, "add_label", "training"), (AlterLearner, "predict", "inference"),
+            (NearToFarLabeler, "lidar_only", "inference"), (FrameCache, "encode", "encoder"),
+            (runner.RunScoring, "on_frame", "scoring"), (runner.RunScoring, "on_labels", "scoring"),
+            (runner, "run_drive", "other"), (Drive, "__init__", "setup")]
+
+
+def loop_scenario(name: str, seconds: float | None) -> Scenario:
+    """The scenario with ALTER alone; ``seconds`` longer than the file's stretches its route, evaluation
+    windows and faults in proportion (for memory over a long drive)."""
+    sc = load_scenario(name)
+    raw = sc.model_dump(mode="json")
+    raw["methods"] = ["alter"]
+    if seconds is not None:
+        k = max(seconds / sc.seconds, 1.0)
+        raw["duration_s"] = seconds
+        for seg in raw["route"]:
+            seg["length_m"] *= k
+        for w in raw["evaluation"] + raw["faults"]:
+            w["start_s"] *= k
+            w["end_s"] *= k
+    return Scenario.model_validate(raw)
+
+
+def current_rss_mb() -> float:
+    """Resident memory of this process now (MiB); the peak where /proc is missing."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        return peak_rss_mb()
+
+
+class MemoryTrace:
+    """Process memory (MiB) against simulated time, sampled every ``every_s`` seconds of the drive."""
+
+    def __init__(self, every_s: float = 5.0) -> None:
+        self.every_s, self.t, self.mb = every_s, [], []
+
+    def __call__(self, f: FrameRecord) -> None:
+        if not self.t or f.image.t >= self.t[-1] + self.every_s:
+            self.t.append(round(f.image.t, 1))
+            self.mb.append(round(current_rss_mb(), 1))
+
+    def growth_mb_per_min(self) -> float | None:
+        """Slope of a line fitted to the second half of the trace (after the caches and buffers fill)."""
+        half = len(self.t) // 2
+        if len(self.t) - half < 3:
+            return None
+        slope = np.polyfit(np.array(self.t[half:]), np.array(self.mb[half:]), 1)[0]
+        return round(float(slope) * 60.0, 2)
+
+
+def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False) -> dict:
+    """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests)."""
+    sc = loop_scenario("smoke" if quick else scenario, seconds)
+    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
+    if sc.pretrained:
+        pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
+    trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0), StageClock()
+    with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
+        t0 = time.perf_counter()
+        metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace)
+        total_s = time.perf_counter() - t0
+    setup_s = clock.seconds.pop("setup", 0.0)
+    loop_s = sum(clock.seconds.values())
+    shares = clock.shares(loop_s)
+    stage_ms = {k: round(1e3 * clock.seconds.get(k, 0.0) / max(metrics["sim_s"], 1e-9), 1) for k in STAGES}
+    return {
+        "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus".replace("  ", " "),
+        "torch_threads": torch.get_num_threads(),
+        "scenario": sc.name, "image": f"{sc.camera.width}x{sc.camera.height}", "camera_hz": sc.camera.hz,
+        "steps_per_cycle": sc.training.steps_per_cycle, "sim_s": metrics["sim_s"],
+        "realtime_factor": round(metrics["sim_s"] / loop_s, 3),
+        "realtime_factor_with_setup": round(metrics["sim_s"] / (loop_s + setup_s), 3),
+        "loop_wall_s": round(loop_s, 1), "setup_s": round(setup_s, 1), "run_wall_s": round(total_s, 1),
+        "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
+        "stage_ms_per_sim_s": stage_ms,
+        "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},
+        "limiting_stage": next(iter(shares)),
+        "stage_notes": STAGE_NOTES,
+        "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
+        "peak_rss_mb": round(peak_rss_mb()),
+        "rss_growth_mb_per_min": trace.growth_mb_per_min(),
+        "rss_mb_over_time": [{"t_s": t, "rss_mb": m} for t, m in zip(trace.t, trace.mb, strict=True)],
+    }

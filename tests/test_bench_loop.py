@@ -1,0 +1,98 @@
+"""The loop benchmark's parts: exclusive stage accounting, patching that always restores, the stretched
+scenario of a long drive, the memory trend; the whole benchmark on the smoke scenario is slow."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import pytest
+
+from scenarios.bench_loop import STAGES, MemoryTrace, loop_scenario
+from scenarios.stage_clock import StageClock
+
+
+class Ticker:
+    """A fake clock advanced by hand (so the accounting is checked exactly, not timed)."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+class Work:
+    def __init__(self, tick: Ticker) -> None:
+        self.tick = tick
+
+    def outer(self) -> str:
+        self.tick.t += 2.0
+        self.inner()
+        self.tick.t += 1.0
+        return "done"
+
+    def inner(self) -> None:
+        self.tick.t += 5.0
+
+    def broken(self) -> None:
+        raise KeyError("boom")
+
+
+def test_nested_stages_are_charged_exclusively():
+    tick = Ticker()
+    clock = StageClock(now=tick)
+    with clock.installed([(Work, "outer", "a"), (Work, "inner", "b")]):
+        assert Work(tick).outer() == "done"
+        Work(tick).inner()
+    assert clock.seconds == {"a": 3.0, "b": 10.0}
+    assert clock.calls == {"a": 1, "b": 2}
+    assert clock.shares(13.0) == {"b": round(10 / 13, 4), "a": round(3 / 13, 4)}
+
+
+def test_patches_are_restored_even_when_the_block_raises():
+    originals = Work.outer, Work.broken
+    clock = StageClock(now=Ticker())
+    with pytest.raises(KeyError), clock.installed([(Work, "outer", "a"), (Work, "broken", "b")]):
+        Work(Ticker()).broken()
+    assert (Work.outer, Work.broken) == originals
+    assert clock.calls == {"b": 1} and not clock._stack
+
+
+def test_a_longer_drive_stretches_route_and_windows():
+    base = loop_scenario("forest_seq1", None)
+    long = loop_scenario("forest_seq1", 4 * base.seconds)
+    assert base.methods == ["alter"] and long.methods == ["alter"]
+    assert math.isclose(long.seconds, 4 * base.seconds)
+    assert math.isclose(sum(s.length_m for s in long.route), 4 * sum(s.length_m for s in base.route))
+    assert math.isclose(long.evaluation[0].end_s, 4 * base.evaluation[0].end_s)
+
+
+def test_memory_trend_is_fitted_on_the_second_half():
+    trace = MemoryTrace(every_s=1.0)
+    for i in range(40):
+        rss = 500.0 if i < 20 else 500.0 + 0.5 * (i - 20)  # flat while filling... then +0.5 MiB/s
+        trace.t.append(float(i))
+        trace.mb.append(rss)
+    assert trace.growth_mb_per_min() == pytest.approx(30.0)
+    flat = MemoryTrace(every_s=1.0)
+    for i in range(10):
+        flat(SimpleNamespace(image=SimpleNamespace(t=i * 0.5)))
+    assert flat.t == [0.0, 1.0, 2.0, 3.0, 4.0] and len(flat.mb) == 5
+
+
+@pytest.mark.slow
+def test_bench_loop_prints_every_stage(tmp_path):
+    out = tmp_path / "loop.json"
+    r = subprocess.run([sys.executable, "-m", "scenarios.cli", "bench", "loop", "--quick", "--json", str(out)],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    figures = json.loads(out.read_text())
+    assert set(figures["stage_share"]) == set(STAGES)
+    assert sum(figures["stage_share"].values()) == pytest.approx(1.0, abs=0.01)
+    assert figures["stage_calls"]["render"] > 0 and figures["stage_calls"]["training"] > 0
+    assert figures["realtime_factor"] > 0 and figures["peak_rss_mb"] > 0
+    assert figures["limiting_stage"] in STAGES
