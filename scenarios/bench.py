@@ -207,12 +207,12 @@ def bench_labels(quick: bool = False) -> dict:
 
 
 def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: str = "forest_seq1",
-              seconds: float | None = None) -> int:
+              seconds: float | None = None, speed_mps: float | None = None) -> int:
     """Run a benchmark, print its JSON and optionally write it to ``json_path``."""
     if what == "loop":
         from scenarios.bench_loop import bench_loop
 
-        figures = bench_loop(scenario, seconds, quick=quick)
+        figures = bench_loop(scenario, seconds, quick=quick, speed_mps=speed_mps)
     elif what == "learn":
         from scenarios.bench_learn import bench_learn
 

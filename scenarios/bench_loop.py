@@ -58,17 +58,23 @@ def _targets() -> list[tuple[object, str, str]]:
             (runner, "run_drive", "other"), (Drive, "__init__", "setup")]
 
 
-def loop_scenario(name: str, seconds: float | None) -> Scenario:
-    """The scenario with ALTER alone; ``seconds`` longer than the file's stretches its route, evaluation
-    windows and faults in proportion (for memory over a long drive)."""
+def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = None) -> Scenario:
+    """The scenario with ALTER alone; ``seconds`` longer than the file's stretches its evaluation windows and
+    faults in proportion, and its route as far as the drive needs at ``speed_mps`` (default the file's).
+    A slower long drive keeps the world within MuJoCo's limit of 999 materials (one per 25 m terrain tile),
+    which a route of over about 2 km exceeds."""
     sc = load_scenario(name)
     raw = sc.model_dump(mode="json")
     raw["methods"] = ["alter"]
+    if speed_mps is not None:
+        raw["speed_mps"] = speed_mps
     if seconds is not None:
         k = max(seconds / sc.seconds, 1.0)
         raw["duration_s"] = seconds
+        route_m = sum(seg["length_m"] for seg in raw["route"])
+        stretch = max(seconds * raw["speed_mps"] / route_m, 1.0)
         for seg in raw["route"]:
-            seg["length_m"] *= k
+            seg["length_m"] *= stretch
         for w in raw["evaluation"] + raw["faults"]:
             w["start_s"] *= k
             w["end_s"] *= k
@@ -104,9 +110,10 @@ class MemoryTrace:
         return round(float(slope) * 60.0, 2)
 
 
-def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False) -> dict:
+def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False,
+               speed_mps: float | None = None) -> dict:
     """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests)."""
-    sc = loop_scenario("smoke" if quick else scenario, seconds)
+    sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
@@ -123,6 +130,7 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus".replace("  ", " "),
         "torch_threads": torch.get_num_threads(),
         "scenario": sc.name, "image": f"{sc.camera.width}x{sc.camera.height}", "camera_hz": sc.camera.hz,
+        "speed_mps": sc.speed_mps, "route_m": round(sum(s.length_m for s in sc.route)),
         "steps_per_cycle": sc.training.steps_per_cycle, "sim_s": metrics["sim_s"],
         "realtime_factor": round(metrics["sim_s"] / loop_s, 3),
         "realtime_factor_with_setup": round(metrics["sim_s"] / (loop_s + setup_s), 3),

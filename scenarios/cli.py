@@ -125,7 +125,7 @@ def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
     return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
-                     scenario=args.scenario, seconds=args.seconds)
+                     scenario=args.scenario, seconds=args.seconds, speed_mps=args.speed)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -181,6 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--scenario", default="forest_seq1", help="loop: the scenario (catalog name or YAML path)")
     b.add_argument("--seconds", type=float, default=None,
                    help="loop: simulated seconds (longer than the scenario stretches its route)")
+    b.add_argument("--speed", type=float, default=None,
+                   help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
     b.set_defaults(func=_bench)
     return parser
 

@@ -67,8 +67,10 @@ def test_a_longer_drive_stretches_route_and_windows():
     long = loop_scenario("forest_seq1", 4 * base.seconds)
     assert base.methods == ["alter"] and long.methods == ["alter"]
     assert math.isclose(long.seconds, 4 * base.seconds)
-    assert math.isclose(sum(s.length_m for s in long.route), 4 * sum(s.length_m for s in base.route))
+    assert math.isclose(sum(s.length_m for s in long.route), long.seconds * long.speed_mps)
     assert math.isclose(long.evaluation[0].end_s, 4 * base.evaluation[0].end_s)
+    slow = loop_scenario("forest_seq1", 600.0, speed_mps=3.0)
+    assert slow.speed_mps == 3.0 and math.isclose(sum(s.length_m for s in slow.route), 1800.0)
 
 
 def test_memory_trend_is_fitted_on_the_second_half():
