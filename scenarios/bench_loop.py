@@ -114,7 +114,7 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
                speed_mps: float | None = None) -> dict:
     """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests)."""
     sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps)
-    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
+    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
     trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0), StageClock()

@@ -63,7 +63,8 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
         sequences.append([(im, lab.cost) for im, lab in labels])
     log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
     # a cache of its own: frames are keyed by time, and the pretraining drives' times repeat the run's
-    heads = pretrain(sequences, FrameCache(cache.encoder, cache.input), config, progress=lambda r: log(
+    own = FrameCache(cache.encoder, cache.input, precision=cache.precision)
+    heads = pretrain(sequences, own, config, progress=lambda r: log(
         f"  cycle {len(r.losses)} steps on head {r.head_id}{' (new)' if r.new_head else ''}: loss "
         f"{r.losses[0] if r.losses else float('nan'):.2f} -> {r.losses[-1] if r.losses else float('nan'):.2f}, "
         f"recent {r.usable_loss:.2f}"))

@@ -164,7 +164,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
     torch.manual_seed(sc.seed)
     t_start = time.perf_counter()
     log = tqdm.write if progress else (lambda s: None)
-    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
+    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     learners = build_learners(sc, cache, log, progress)
     scoring = RunScoring(sc)
     bar = tqdm(total=round(sc.seconds, 1), unit="sim s", disable=not progress, desc=sc.name,

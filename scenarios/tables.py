@@ -52,7 +52,7 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str) -> str:
 
     torch.set_num_threads(threads)
     sc = load_scenario(like)
-    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height))
+    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     pretrained_heads(list(names), cache, pretrain_config(sc), log=lambda s: None, show_progress=False)
     return "+".join(names)
 

@@ -12,7 +12,7 @@ from alter.model.decoder import UNetDecoder
 from alter.model.ensemble import Head
 
 SCHEMA = "alter-sim/heads"
-VERSION = 1
+VERSION = 2
 ENCODER = "efficientnet-lite0"
 
 

@@ -36,6 +36,8 @@ class UNetDecoder(nn.Module):
         self.head = nn.Conv2d(widths[-1], 1, 3, padding=1)
 
     def forward(self, feats: list[torch.Tensor]) -> torch.Tensor:
+        if not torch.is_autocast_enabled(feats[0].device.type):
+            feats = [f.to(self.head.weight.dtype) for f in feats]  # bf16 cached features, fp32 weights
         x = self.bottleneck(feats[4])
         for stage, skip in zip(self.stages, (feats[3], feats[2], feats[1], feats[0]), strict=True):
             x = F.interpolate(x, size=skip.shape[-2:], mode="nearest")

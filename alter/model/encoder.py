@@ -76,5 +76,5 @@ class FrozenEncoder(nn.Module):
     @staticmethod
     def embedding(deepest: torch.Tensor) -> torch.Tensor:
         """(B,1280,h,w) -> (B,1280) L2-normalised global average."""
-        e = deepest.mean(dim=(2, 3))
+        e = deepest.float().mean(dim=(2, 3))
         return e / e.norm(dim=1, keepdim=True).clamp_min(1e-12)

@@ -13,6 +13,7 @@ import numpy as np
 import torch
 
 from alter.frames import CameraImage
+from alter.model.device import autocast, resolve_precision
 from alter.model.encoder import FrozenEncoder
 from alter.model.trainer import EncodedFrame, encode
 
@@ -55,10 +56,15 @@ class ModelInput:
 
 
 class FrameCache:
-    """Encoded frames by image time, the newest ``capacity`` kept."""
+    """Encoded frames by image time, the newest ``capacity`` kept. With ``precision`` resolving to bf16 the
+    encoder runs under bf16 autocast and the features are kept in bf16 (the decoder's convolutions take them
+    in bf16 anyway), which halves the cache (~1.4 MB a 512x384 frame) and the encoder's time; embeddings stay
+    fp32."""
 
-    def __init__(self, encoder: FrozenEncoder, model_input: ModelInput = ModelInput(), capacity: int = 96) -> None:
+    def __init__(self, encoder: FrozenEncoder, model_input: ModelInput = ModelInput(), capacity: int = 96,
+                 precision: str = "auto") -> None:
         self.encoder, self.input, self.capacity = encoder, model_input, capacity
+        self.precision = resolve_precision(precision, self.device)
         self._frames: OrderedDict[float, EncodedFrame] = OrderedDict()
         self._prints: dict[float, int] = {}
         """Image fingerprint per time: a different image at a time seen before is encoded afresh."""
@@ -71,8 +77,10 @@ class FrameCache:
         """The frame of this image, encoding it on first sight."""
         frame, print_ = self._frames.get(image.t), zlib.crc32(np.ascontiguousarray(image.image).data)
         if frame is None or self._prints.get(image.t) != print_:
-            feats, emb = encode(self.encoder, self.input.crop(image.image)[None])
-            frame = EncodedFrame(image.t, [f[0] for f in feats], emb[0])
+            with autocast(self.precision, self.device):
+                feats, emb = encode(self.encoder, self.input.crop(image.image)[None])
+            dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+            frame = EncodedFrame(image.t, [f[0].to(dtype) for f in feats], emb[0].float())
             self._frames.pop(image.t, None)
             self._frames[image.t], self._prints[image.t] = frame, print_
             while len(self._frames) > self.capacity:

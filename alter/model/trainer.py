@@ -56,7 +56,10 @@ def encode(encoder: FrozenEncoder, images: np.ndarray) -> tuple[list[torch.Tenso
 
 
 def _stack(frames: list[EncodedFrame]) -> tuple[list[torch.Tensor], torch.Tensor]:
-    feats = [torch.stack([f.feats[i] for f in frames]) for i in range(len(frames[0].feats))]
+    """Batched features in channels-last layout (oneDNN's fast path for these convolutions: a training step
+    at 512x192 takes ~0.24 s instead of ~0.30 s here) and the labels."""
+    feats = [torch.stack([f.feats[i] for f in frames]).contiguous(memory_format=torch.channels_last)
+             for i in range(len(frames[0].feats))]
     return feats, torch.stack([f.label for f in frames])
 
 
@@ -65,6 +68,7 @@ def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> lis
     feats, target = _stack(frames)
     weights = mfb_weights(target)
     device = target.device
+    head.decoder.to(memory_format=torch.channels_last)
     head.decoder.train()
     losses: list[float] = []
     start = time.perf_counter()
