@@ -179,8 +179,10 @@ class AlterLearner:
 
     def select(self, image: CameraImage, now: float) -> Head | None:
         """The head that serves this frame (None: LiDAR), updating the window of recent embeddings."""
+        return self._select(self.cache.encode(image), now)
+
+    def _select(self, frame: EncodedFrame, now: float) -> Head | None:
         self._publish_due(now)
-        frame = self.cache.encode(image)
         self.window.append(frame.embedding.cpu())
         if not self.config.model_selection:
             head = self.ensemble.heads[0] if self.ensemble.heads else None
@@ -195,10 +197,10 @@ class AlterLearner:
     @torch.no_grad()
     def predict(self, image: CameraImage, now: float, lidar_view: Callable[[], np.ndarray]) -> Prediction:
         """Cost of the image's top part from the selected head, or ``lidar_view()`` on fallback."""
-        head = self.select(image, now)
+        frame = self.cache.encode(image)
+        head = self._select(frame, now)
         if head is None:
             return Prediction(image.t, lidar_view(), LIDAR)
-        frame = self.cache.encode(image)
         with autocast(self.config.train.precision, self.cache.device):
             out = head.published.decoder.predict([f[None] for f in frame.feats])[0]
         w, h = image.size
