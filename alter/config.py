@@ -77,6 +77,11 @@ class CostConfig:
     s_s: float = 1.0
     p_offset: float = 0.35
     """[R] f_p = s_p * max(0, planarity - p_offset)."""
+    inflate_m: float = 0.25
+    """[R] pillars within this of an obstacle pillar (f_h >= h_thresh_m) and standing at least
+    ``inflate_min_m`` above the ground are the obstacle's flanks and cost 10 too (0: the paper's per-pillar
+    rule, which leaves the lower sides of a bush or rock medium)."""
+    inflate_min_m: float = 0.35
 
 
 @dataclass(frozen=True)

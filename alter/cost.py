@@ -9,6 +9,7 @@ planarity is unknown (too few points, even pooled) has no cost unless it is an o
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from alter.config import CostConfig
@@ -19,9 +20,23 @@ def voxel_cost(f: Features, cfg: CostConfig) -> np.ndarray:
     """(M,) cost per voxel of the features' snapshot; NaN where unknown or outside the grid."""
     p = np.maximum(f.pillar, 0)
     inside = f.pillar >= 0
-    fh = f.object_height.ravel()[p]
+    fh = object_height_of_objects(f.object_height, f.res, cfg).ravel()[p]
     fs = cfg.s_s * f.slope.ravel()[p]
     fp = cfg.s_p * np.maximum(0.0, f.planarity - cfg.p_offset)
     j = np.clip(6.0 - fp + fs, 0.0, 6.0)
     j = np.where(np.isfinite(fh) & (fh >= cfg.h_thresh_m), 10.0, j)
     return np.where(inside, j, np.nan).astype(np.float32)
+
+
+def object_height_of_objects(height: np.ndarray, res: float, cfg: CostConfig) -> np.ndarray:
+    """(G,G) object height (m) where pillars standing ``inflate_min_m`` above the ground within
+    ``inflate_m`` of an obstacle pillar (>= ``h_thresh_m``) take the obstacle's threshold height: the flanks
+    of a bush or a rock belong to the object, though their own tallest point is lower."""
+    if cfg.inflate_m <= 0:
+        return height
+    r = max(int(round(cfg.inflate_m / res)), 1)
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    tall = np.nan_to_num(height, nan=0.0) >= cfg.h_thresh_m
+    near = cv2.dilate(tall.astype(np.uint8), disk) > 0
+    flank = near & (np.nan_to_num(height, nan=0.0) >= cfg.inflate_min_m)
+    return np.where(flank, np.maximum(height, cfg.h_thresh_m), height)

@@ -41,19 +41,30 @@ class Features:
         return self.ground.shape[0]
 
 
-def gaussian_kernel(radius_m: float, sharpness: float, res: float, zero_centre: bool = False) -> np.ndarray:
-    """exp(-0.5 (sharpness r)^2) over r in [-1, 1] of a (2h+1)^2 window, h = round(radius / res)."""
+@dataclass(frozen=True)
+class GaussianWindow:
+    """exp(-0.5 (sharpness r)^2) over r in [-1, 1] of a (2h+1)^2 window, kept as its 1-D taps (the window
+    is their outer product, so a convolution is two 1-D passes); optionally without its centre tap."""
+
+    taps: np.ndarray
+    zero_centre: bool
+
+    def total(self) -> float:
+        return float(self.taps.sum()) ** 2 - (1.0 if self.zero_centre else 0.0)
+
+
+def gaussian_kernel(radius_m: float, sharpness: float, res: float, zero_centre: bool = False) -> GaussianWindow:
+    """The window of half-width h = round(radius / res) cells (at least 1)."""
     h = max(int(round(radius_m / res)), 1)
-    r = np.hypot(*np.meshgrid(np.linspace(-1, 1, 2 * h + 1), np.linspace(-1, 1, 2 * h + 1)))
-    k = np.exp(-0.5 * (sharpness * r) ** 2).astype(np.float32)
-    if zero_centre:
-        k[h, h] = 0.0
-    return k
+    taps = np.exp(-0.5 * (sharpness * np.linspace(-1, 1, 2 * h + 1)) ** 2).astype(np.float32)
+    return GaussianWindow(taps, zero_centre)
 
 
-def conv(img: np.ndarray, k: np.ndarray) -> np.ndarray:
-    """2-D convolution with zero padding (kernels here are symmetric)."""
-    return cv2.filter2D(img.astype(np.float32), -1, k, borderType=cv2.BORDER_CONSTANT)
+def conv(img: np.ndarray, k: GaussianWindow) -> np.ndarray:
+    """2-D convolution with zero padding, as two 1-D passes (the centre tap is 1: subtract it if zeroed)."""
+    img = img.astype(np.float32)
+    out = cv2.sepFilter2D(img, -1, k.taps, k.taps, borderType=cv2.BORDER_CONSTANT)
+    return out - img if k.zero_centre else out
 
 
 def symmetric_eigenvalues(c: np.ndarray) -> np.ndarray:
@@ -104,17 +115,20 @@ def pillar_planarity(snap: VoxelSnapshot, pillar: np.ndarray, ground: np.ndarray
     zc = (snap.idx[:, 2] + 0.5) * snap.voxel_m
     ok = (pillar >= 0) & np.isfinite(g) & (zc >= g - snap.voxel_m) & (zc <= g + cfg.planarity_band_m)
     # every voxel of a pillar shares its x-y centre, so moving its sums to the pillar's frame only shifts z
+    counts = np.bincount(pillar[ok], weights=snap.n[ok], minlength=size * size)
+    cells = np.nonzero(counts >= cfg.planarity_points)[0]
+    compact = np.full(size * size, -1, np.int64)
+    compact[cells] = np.arange(len(cells))
+    ok &= compact[np.maximum(pillar, 0)] >= 0
+    cell = compact[pillar[ok]]
     m = snap.n[ok].astype(np.float64)
     st = snap.stats[ok].astype(np.float64)
     dz = zc[ok] - g[ok]
-    cols = (m, st[:, 0], st[:, 1], st[:, 2] + m * dz, st[:, 3], st[:, 4], st[:, 5] + 2 * dz * st[:, 2] + m * dz**2,
+    cols = (st[:, 0], st[:, 1], st[:, 2] + m * dz, st[:, 3], st[:, 4], st[:, 5] + 2 * dz * st[:, 2] + m * dz**2,
             st[:, 6], st[:, 7] + dz * st[:, 0], st[:, 8] + dz * st[:, 1])
-    cell = pillar[ok]
-    summed = np.stack([np.bincount(cell, weights=c, minlength=size * size) for c in cols], 1)
-    n, total = summed[:, 0], summed[:, 1:]
+    total = np.stack([np.bincount(cell, weights=c, minlength=len(cells)) for c in cols], 1)
     out = np.full(size * size, np.nan)
-    enough = n >= cfg.planarity_points
-    out[enough] = planarity_from_cov(covariance_from_sums(n[enough], total[enough]))
+    out[cells] = planarity_from_cov(covariance_from_sums(counts[cells], total))
     return out.reshape(size, size)
 
 
@@ -177,7 +191,7 @@ def estimate_ground(z_meas: np.ndarray, cfg: FeatureConfig, res: float) -> tuple
     kf = gaussian_kernel(cfg.fill_radius_m, cfg.fill_sharpness, res)
     cover = conv(m, kf)
     filled = conv(z, kf) / np.maximum(cover, 1e-6)
-    valid = (m > 0) | (cover > cfg.fill_threshold * kf.sum())
+    valid = (m > 0) | (cover > cfg.fill_threshold * kf.total())
     zin = np.where(m > 0, z, filled).astype(np.float32)
     km = gaussian_kernel(cfg.mrf_radius_m, cfg.mrf_sharpness, res, zero_centre=True)
     vm = valid.astype(np.float32)

@@ -14,14 +14,14 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from alter.config import AlterLabelConfig
+from alter.config import AlterLabelConfig, LabelConfig
 from alter.cost import voxel_cost
 from alter.features import Features, compute_features
 from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.poses import PoseBuffer
 from alter.raycast import cast_voxels, visible_voxels
 from alter.registration import register
-from alter.voxel_map import VoxelMap, VoxelSnapshot
+from alter.voxel_map import ViewWedge, VoxelMap, VoxelSnapshot
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,22 @@ def near_trajectory(f: Features, traj_xy: np.ndarray, radius_m: float) -> np.nda
     return dist * f.res <= radius_m
 
 
+def camera_wedge(image: CameraImage, lc: LabelConfig) -> ViewWedge:
+    """The ground wedge the labelled rows of an image span: the azimuths of their border pixels' rays about
+    the camera's heading (a ray near vertical widens it to the half-disc ahead)."""
+    T = image.pose_camera_in_world
+    w, h = image.size
+    rows = int(round(h * lc.top_fraction))
+    u = np.r_[np.linspace(0, w, 9), np.zeros(5), np.full(5, w)]
+    v = np.r_[np.zeros(9), np.linspace(0, rows, 5), np.linspace(0, rows, 5)]
+    rays = np.column_stack([u, v, np.ones_like(u)]) @ np.linalg.inv(image.K).T @ T[:3, :3].T
+    fwd = T[:2, 2] / max(float(np.linalg.norm(T[:2, 2])), 1e-9)
+    flat = np.linalg.norm(rays[:, :2], axis=1) / np.linalg.norm(rays, axis=1)
+    azimuth = np.arctan2(rays[:, 1] * fwd[0] - rays[:, 0] * fwd[1], rays[:, :2] @ fwd)
+    half = np.pi / 2 if flat.min() < 0.2 else float(np.abs(azimuth).max())
+    return ViewWedge(T[:2, 3].copy(), fwd, lc.far_m, half)
+
+
 class NearToFarLabeler:
     """Streams sensor data into the voxel map and produces near-to-far labels and LiDAR-only views."""
 
@@ -96,12 +112,8 @@ class NearToFarLabeler:
     def costs(self, image: CameraImage | None = None) -> MapCosts:
         """Features and voxel costs of the map as it stands, over the part of it the image's camera can see
         (the whole map without an image); cached until the map or the camera changes."""
-        view = None
-        if image is not None:
-            T = image.pose_camera_in_world
-            fwd = T[:2, 2] / max(float(np.linalg.norm(T[:2, 2])), 1e-9)
-            view = (T[:2, 3].copy(), fwd, self.config.labels.far_m)
-        key = (self.map.time, None if view is None else tuple(np.r_[view[0], view[1]]))
+        view = None if image is None else camera_wedge(image, self.config.labels)
+        key = (self.map.time, None if view is None else tuple(np.r_[view.eye, view.forward, view.half_angle_rad]))
         if self._costs is None or self._costs_key != key:
             snap = self.map.snapshot(self.config.labels.min_voxel_points, view)
             f = compute_features(snap, self.config.features, self.map.nxy, self.poses.positions())

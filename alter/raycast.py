@@ -79,17 +79,26 @@ def merge_boxes(idx: np.ndarray, keys_sorted: np.ndarray) -> tuple[np.ndarray, n
     return lo, extent, gy[gx[run]]
 
 
-def hidden_faces(keys_sorted: np.ndarray, box: np.ndarray, n_boxes: int) -> np.ndarray:
-    """(B,3,2) bool: faces of each box (covering the voxels of ``keys_sorted``; box of each voxel (M,))
-    that lie wholly against other voxels of the set. A ray can never reach such a face first (it would have
-    entered the neighbour before), so it need not be cast against."""
+def hidden_faces(keys_sorted: np.ndarray, box: np.ndarray, lo: np.ndarray, extent: np.ndarray, eye: np.ndarray
+                 ) -> np.ndarray:
+    """(B,3,2) bool: the faces of each box (lower corner and extent (B,3), voxels; box of each voxel of
+    ``keys_sorted`` (M,)) that face ``eye`` (voxel units) but lie wholly against other voxels of the set. A
+    ray can never reach such a face first (it would have entered the neighbour before), so it need not be
+    cast against. Faces turned away from the eye are never cast against and are left False."""
+    n_boxes = len(lo)
     out = np.zeros((n_boxes, 3, 2), bool)
-    size = np.bincount(box, minlength=n_boxes)
+    pos = np.arange(len(keys_sorted))
     for axis in range(3):
         for side, step in ((0, -1), (1, 1)):
-            k = keys_sorted + step * KEY_STRIDE[axis]
-            pos = np.minimum(np.searchsorted(keys_sorted, k), len(keys_sorted) - 1)
-            out[:, axis, side] = np.bincount(box, weights=keys_sorted[pos] == k, minlength=n_boxes) == size
+            facing = eye[axis] < lo[:, axis] if side == 0 else eye[axis] > lo[:, axis] + extent[:, axis]
+            sel = np.nonzero(facing[box])[0]
+            k = keys_sorted[sel] + step * KEY_STRIDE[axis]
+            if axis == 2:  # the z neighbour of a voxel is its neighbour in key order, if present at all
+                at = np.clip(pos[sel] + step, 0, len(keys_sorted) - 1)
+            else:
+                at = np.minimum(np.searchsorted(keys_sorted, k), len(keys_sorted) - 1)
+            present = np.bincount(box[sel], weights=keys_sorted[at] == k, minlength=n_boxes)
+            out[:, axis, side] = facing & (present == np.bincount(box[sel], minlength=n_boxes))
     return out
 
 
@@ -141,7 +150,7 @@ def cast_voxels(idx: np.ndarray, voxel_m: float, K: np.ndarray, T_world_camera: 
     order = np.argsort(keys)
     ks = keys[order]
     lo, extent, box = merge_boxes(idx[order], ks)
-    hidden = hidden_faces(ks, box, len(lo))
+    hidden = hidden_faces(ks, box, lo, extent, T_world_camera[:3, 3] / voxel_m)
     hit_box, depth, dirs, normals = cast_boxes(lo * voxel_m, extent * voxel_m, K, T_world_camera, width, rows,
                                                hidden)
     hit = hit_box >= 0

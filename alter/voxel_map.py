@@ -76,6 +76,29 @@ def covariance_from_sums(n: np.ndarray, stats: np.ndarray) -> np.ndarray:
     return c
 
 
+@dataclass(frozen=True)
+class ViewWedge:
+    """The part of the ground plane a camera sees: from ``eye`` (xy, m) within ``half_angle_rad`` of the unit
+    ``forward`` (xy) out to ``reach_m``, widened by ``margin_m`` on every side (voxels there still occlude, and
+    the ground filter needs their neighbours). A half-angle of 90 degrees or more keeps the half-disc ahead."""
+
+    eye: np.ndarray
+    forward: np.ndarray
+    reach_m: float
+    half_angle_rad: float
+    margin_m: float = 5.0
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) bool for points (N,2) in metres."""
+        rel = xy - self.eye
+        ahead = rel @ self.forward
+        ok = (np.einsum("ij,ij->i", rel, rel) <= (self.reach_m + self.margin_m) ** 2) & (ahead >= -self.margin_m)
+        if self.half_angle_rad < np.pi / 2:
+            side = np.abs(rel @ np.array([-self.forward[1], self.forward[0]]))
+            ok &= side <= ahead * np.tan(self.half_angle_rad) + self.margin_m / np.cos(self.half_angle_rad)
+        return ok
+
+
 class VoxelMap:
     """Insert registered points scan by scan; take snapshots for features and labels."""
 
@@ -195,18 +218,14 @@ class VoxelMap:
             self.index[cells[mine]] = -1
             self._release(out)
 
-    def snapshot(self, min_points: int = 1, view: tuple[np.ndarray, np.ndarray, float] | None = None
-                 ) -> VoxelSnapshot:
-        """Copies of every voxel inside the window with at least ``min_points`` points; with ``view`` =
-        (eye xy, unit forward xy, range m), only those within range of the eye and not behind it (5 m
-        margins), which is all a camera there can see or have occlude."""
+    def snapshot(self, min_points: int = 1, view: ViewWedge | None = None) -> VoxelSnapshot:
+        """Copies of every voxel inside the window with at least ``min_points`` points; with ``view``, only
+        those a camera there can see or have occlude."""
         used = np.nonzero((self.key >= 0) & (self.n >= min_points))[0]
         idx = unpack(self.key[used])
         inside = self._inside(idx)
         if view is not None:
-            eye, fwd, reach = view
-            rel = (idx[:, :2] + 0.5) * self.res - eye
-            inside &= (np.einsum("ij,ij->i", rel, rel) <= (reach + 5.0) ** 2) & (rel @ fwd >= -5.0)
+            inside &= view.contains((idx[:, :2] + 0.5) * self.res)
         keep = used[inside]
         idx = idx[inside]
         return VoxelSnapshot(idx, self.n[keep].copy(), self.stats[keep].copy(),

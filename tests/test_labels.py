@@ -11,9 +11,10 @@ from sim.world.world import World, WorldSpec
 from tests.conftest import SMALL_TERRAIN
 
 # Label mIoU beyond 10 m required by the issue: 0.60 on both biomes. The forest meets it; the hill does not
-# yet (about 0.51-0.53 measured: grass read as planar, objects near 1 m and steep banks read as medium), so
-# its bound here is a regression guard, not the target. See the issue note.
-MIN_MIOU = {"forest": 0.60, "hill": 0.45}
+# (0.526 measured on this drive: short grass reads as planar as trail in about 15 % of its cells, and the
+# lower sides of bushes and rocks beyond one cell of their >= 1 m top stay medium), so its bound here is a
+# regression guard, not the target. See the issue note.
+MIN_MIOU = {"forest": 0.60, "hill": 0.50}
 
 
 @pytest.fixture(scope="module", params=["forest", "hill"])

@@ -2,7 +2,10 @@
 
 import numpy as np
 
-from alter.raycast import cast_boxes, cast_voxels, merge_boxes
+from alter.config import LabelConfig
+from alter.frames import CameraImage
+from alter.labels import camera_wedge
+from alter.raycast import cast_boxes, cast_voxels, merge_boxes, visible_voxels
 from alter.voxel_map import pack
 
 K = np.array([[120.0, 0, 64], [0, 120.0, 48], [0, 0, 1]])
@@ -52,3 +55,26 @@ def test_merge_boxes_covers_every_voxel_once():
     assert extent.prod(1).sum() == len(idx)
     inside = np.all((idx[order] >= lo[box]) & (idx[order] < lo[box] + extent[box]), axis=1)
     assert inside.all()
+
+
+def test_camera_wedge_keeps_every_voxel_the_labelled_rows_can_see():
+    T = _camera_looking_down_x()
+    yaw = np.deg2rad(35)  # turned and rolled a little, so the wedge is not aligned with an axis
+    Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    roll = np.deg2rad(4)
+    Rf = np.array([[np.cos(roll), -np.sin(roll), 0], [np.sin(roll), np.cos(roll), 0], [0, 0, 1]])
+    T[:3, :3] = Rz @ T[:3, :3] @ Rf
+    image = CameraImage(0.0, np.zeros((96, 128, 3), np.uint8), K, T)
+    wedge = camera_wedge(image, LabelConfig())
+    rng = np.random.default_rng(4)
+    xy = rng.uniform(-110, 110, (200_000, 2))
+    centres = np.column_stack([xy, rng.uniform(-2, 12, len(xy))])
+    cam = (centres - T[:3, 3]) @ T[:3, :3]
+    z = np.maximum(cam[:, 2], 1e-6)
+    u, v, pad = K[0, 0] * cam[:, 0] / z + K[0, 2], K[1, 1] * cam[:, 1] / z + K[1, 2], K[0, 0] * 0.25 / z + 2
+    in_rows = (cam[:, 2] > 0.1) & (np.abs(u - 64) < 64 + pad) & (v > -pad) & (v < 48 + pad)
+    seen = np.intersect1d(visible_voxels(centres, K, T, 128, 48, 100.0, 0.25), np.nonzero(in_rows)[0])
+    kept = wedge.contains(xy)
+    assert len(seen) > 1000 and kept[seen].all()
+    ahead = xy @ T[:2, 2] / np.linalg.norm(T[:2, 2]) >= -5.0
+    assert kept.sum() < 0.5 * (ahead & (np.hypot(*xy.T) <= 105)).sum()

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
 from alter.config import CostConfig, FeatureConfig, MapConfig
-from alter.cost import voxel_cost
-from alter.features import compute_features, estimate_ground, symmetric_eigenvalues
+from alter.cost import object_height_of_objects, voxel_cost
+from alter.features import compute_features, conv, estimate_ground, gaussian_kernel, symmetric_eigenvalues
 from alter.voxel_map import VoxelMap, pack, unpack
 
 
@@ -52,6 +53,18 @@ def test_closed_form_eigenvalues():
     assert np.allclose(symmetric_eigenvalues(c), np.linalg.eigvalsh(c)[:, ::-1], atol=1e-9)
 
 
+@pytest.mark.parametrize("zero_centre", [False, True])
+def test_separable_gaussian_equals_the_dense_window(zero_centre):
+    k = gaussian_kernel(2.0, 5.0, 0.25, zero_centre)
+    dense = np.outer(k.taps, k.taps)
+    if zero_centre:
+        dense[8, 8] = 0.0
+    img = np.random.default_rng(1).normal(size=(60, 70)).astype(np.float32)
+    ref = cv2.filter2D(img, -1, dense, borderType=cv2.BORDER_CONSTANT)
+    assert dense.shape == (17, 17) and np.isclose(k.total(), dense.sum())
+    assert np.allclose(conv(img, k), ref, atol=1e-5)
+
+
 def test_ground_fills_holes_and_rejects_bushes():
     res, size = 0.25, 120
     yy, xx = np.mgrid[0:size, 0:size] * res
@@ -89,3 +102,15 @@ def test_cost_of_plane_grass_and_obstacle(cell):
     assert np.nanmedian(j[on_plane]) < 2.5
     assert np.nanmedian(j[on_grass]) >= 2.5
     assert np.all(j[on_post] == 10.0)
+
+
+def test_obstacle_flanks_take_its_height_but_grass_beside_it_does_not():
+    h = np.full((9, 9), 0.2, np.float32)  # short grass
+    h[4, 4] = 1.3  # the bush's top
+    h[4, 5], h[4, 3] = 0.8, 0.6  # its flanks
+    h[3, 4] = np.nan  # nothing seen
+    cfg = CostConfig(inflate_m=0.25, inflate_min_m=0.35)
+    out = object_height_of_objects(h, 0.25, cfg)
+    assert out[4, 5] == out[4, 3] == 1.0 and out[4, 4] == np.float32(1.3)
+    assert out[5, 4] == np.float32(0.2) and np.isnan(out[3, 4]) and out[4, 6] == np.float32(0.2)
+    assert np.array_equal(object_height_of_objects(h, 0.25, CostConfig(inflate_m=0.0)), h, equal_nan=True)
