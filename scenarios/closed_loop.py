@@ -45,16 +45,16 @@ class DriveResult:
 
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
-              faults: FaultSchedule | None = None, labels_out: list | None = None, keep: bool = True,
+              faults: FaultSchedule | None = None, keep: bool = True,
               on_labels: Callable[[list], None] | None = None) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
-    faults change what ALTER gets, never the truth. Labels go to ``on_labels`` and are appended to
-    ``labels_out`` (if given) as they become ready. ``keep=False`` holds no frame or label in the result,
+    faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they become ready
+    (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the result,
     so memory stays flat however long the drive (each frame's image and truth take ~4 MB at 512x384)."""
     drive = Drive(world, spec)
     faults = faults if faults is not None else FaultSchedule()
     pipe = AlterPipeline(NearToFarLabeler(lidar_extrinsic(drive.sim)), learners)
-    frames, labels = [], ([] if labels_out is None else labels_out)
+    frames, labels = [], []
     sim_s = 0.0
     try:
         for m in drive.run(seconds):
@@ -68,7 +68,7 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
                 fresh = pipe.take_labels()
                 if fresh and on_labels is not None:
                     on_labels(fresh)
-                if keep or labels_out is not None:
+                if keep:
                     labels.extend(fresh)
             else:
                 image = to_image(faults.camera_frame(m.frame))

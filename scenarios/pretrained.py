@@ -58,8 +58,8 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
                 bar.refresh()
 
             labels: list = []
-            run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick, labels_out=labels,
-                      keep=False)
+            run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick, keep=False,
+                      on_labels=labels.extend)
         sequences.append([(im, lab.cost) for im, lab in labels])
     log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
     # a cache of its own: frames are keyed by time, and the pretraining drives' times repeat the run's
