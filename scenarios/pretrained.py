@@ -1,6 +1,7 @@
 """Pretrained starting heads, built on demand from the scenarios a run names and cached on disk under a hash
-of everything that shaped them (those scenarios, the model input, the learner settings, the code's schema
-version), so a second run reuses them."""
+of everything that shaped them (those scenarios, the model input, the learner settings, the checkpoint
+version and the source of the code that drives, labels and trains), so a second run reuses them and a
+change to the simulator or to ALTER rebuilds them."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import hashlib
 import json
 import os
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 
 from tqdm import tqdm
@@ -27,10 +29,27 @@ def cache_dir() -> Path:
     return Path(os.environ.get("ALTER_SIM_CACHE", Path.home() / ".cache" / "alter-sim"))
 
 
+ROOT = Path(__file__).resolve().parent.parent
+SHAPING_CODE = ("alter/**/*.py", "sim/**/*.py", "sim/biomes/*.yaml", "scenarios/closed_loop.py",
+                "scenarios/adapters.py", "scenarios/world_setup.py", "scenarios/pretrained.py")
+"""Source files whose content shapes a pretrained head: the simulator, ALTER, and the drive that joins them."""
+
+
+@lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """sha256 over the shaping source files (path and bytes, in path order)."""
+    h = hashlib.sha256()
+    for path in sorted({p for pattern in SHAPING_CODE for p in ROOT.glob(pattern)}):
+        h.update(str(path.relative_to(ROOT)).encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
 def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int]) -> str:
-    """A hash of the pretraining scenarios (as validated), the learner configuration and the input size."""
+    """A hash of the pretraining scenarios (as validated), the learner configuration, the input size, the
+    checkpoint version and the shaping code."""
     blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "learner": repr(config),
-                       "input": list(input_size), "checkpoint_version": VERSION}, sort_keys=True)
+                       "input": list(input_size), "checkpoint_version": VERSION, "code": code_fingerprint()},
+                      sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
