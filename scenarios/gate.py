@@ -66,9 +66,12 @@ def orderings(runs: dict[str, dict]) -> dict[str, tuple[bool, str]]:
             if w["type"] != "camera_dropout":
                 continue
             during = w["during"]["alter"]["lidar_fallback_fraction"]
-            after = w["after_15s"]["alter"]["lidar_fallback_fraction"]
-            out[f"{name}: LiDAR fallback during the dropout"] = (during >= 0.8, f"{during:.2f} of its frames")
-            out[f"{name}: a visual head serves again within 15 s after"] = (after < 0.5, f"fallback {after:.2f}")
+            first, back = (w["switches"]["alter"][k] for k in ("lidar_from_frame", "visual_head_after_s"))
+            out[f"{name}: LiDAR fallback within 10 frames of the dropout"] = (
+                first is not None and first <= 10 and during >= 0.8,
+                f"from frame {first}, {during:.2f} of its frames")
+            out[f"{name}: a visual head serves again within 15 s after"] = (
+                back is not None and back <= 15.0, f"{back} s after")
     return out
 
 

@@ -57,7 +57,21 @@ def fault_table(sc: Scenario, metrics: dict) -> str:
     for m in methods:
         cells = [f"{_fmt(d[m]['miou_h'])} ({_fmt(d[m]['lidar_fallback_fraction'])})" for _, d in cols]
         rows.append(f"| {LABELS[m]} | " + " | ".join(cells) + " |")
-    return "Per fault window: mIoU-H (share of frames served by LiDAR):\n\n" + "\n".join(rows)
+    return ("Per fault window: mIoU-H (share of frames served by LiDAR):\n\n" + "\n".join(rows)
+            + switch_lines(metrics["faults"]["windows"]))
+
+
+def switch_lines(windows: list[dict]) -> str:
+    """When ALTER-family methods fell back to LiDAR in each fault, and when a visual head served again."""
+    lines = []
+    for w in windows:
+        for m, s in w.get("switches", {}).items():
+            first = f"from frame {s['lidar_from_frame']}" if s["lidar_from_frame"] else "never during it"
+            back = (f"{s['visual_head_after_s']:g} s after it ends" if s["visual_head_after_s"] is not None
+                    else "not again before the drive ended")
+            lines.append(f"- {w['type']} {w['start_s']:g}-{w['end_s']:g} s, {LABELS[m]}: LiDAR {first}; "
+                         f"a visual head {back}")
+    return "\n\nSwitches:\n\n" + "\n".join(lines) if lines else ""
 
 
 def write_report(out: Path, sc: Scenario, metrics: dict, scoring) -> None:

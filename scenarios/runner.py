@@ -139,9 +139,24 @@ class RunScoring:
         def brief(scorer: Scorer) -> dict:
             return {m: {k: v for k, v in s.items() if k in keep} for m, s in scorer.summary().items()}
 
-        return {"windows": [{**f.spec(), **{ph: brief(sc) for ph, sc in scores.items()}}
+        return {"windows": [{**f.spec(), **{ph: brief(sc) for ph, sc in scores.items()},
+                             "switches": self.switches(f.start_s, f.end_s)}
                             for f, scores in zip(self.sc.faults, self.fault_scores, strict=True)],
                 "rest": brief(self.rest)}
+
+    def switches(self, start_s: float, end_s: float) -> dict[str, dict]:
+        """Per ALTER-family method: the camera frame of the fault (1 = its first) that LiDAR first served
+        (None: never during it) and the seconds from the fault's end to the first frame a visual head served
+        (None: not before the drive ended)."""
+        t = np.asarray(self.timeline.t)
+        out = {}
+        for m, sources in self.timeline.source.items():
+            lidar = np.asarray(sources) == LIDAR
+            during = lidar[(t >= start_s) & (t < end_s)]
+            head_after = t[(t >= end_s) & ~lidar]
+            out[m] = {"lidar_from_frame": int(np.argmax(during)) + 1 if during.any() else None,
+                      "visual_head_after_s": round(float(head_after[0] - end_s), 2) if len(head_after) else None}
+        return out
 
     def on_labels(self, labels) -> None:
         """Near-to-far labels that became ready: score the evaluated ones as the ``ssl_labels`` method."""

@@ -32,7 +32,7 @@ def test_the_comparison_catches_a_drop(runs):
 
 
 HOLDS = ["ci_forest_to_hill_dropout: ALTER above ALTER w/o adaptation (mIoU-H)",
-         "ci_forest_to_hill_dropout: LiDAR fallback during the dropout",
+         "ci_forest_to_hill_dropout: LiDAR fallback within 10 frames of the dropout",
          "ci_forest_to_hill_dropout: a visual head serves again within 15 s after",
          "ci_hill_to_forest: ALTER above ALTER w/o adaptation (mIoU-H)",
          "ci_hill_to_forest: ALTER above LiDAR-only (mIoU-H)"]

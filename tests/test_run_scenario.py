@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import json
 
+from types import SimpleNamespace
+
 import cv2
 import yaml
 
 from scenarios.cli import main
+from scenarios.runner import RunScoring, Timeline
 
 TINY = {"name": "tiny", "seed": 2, "route": [{"biome": "forest", "length_m": 120}, {"biome": "hill", "length_m": 80}],
         "speed_mps": 8, "duration_s": 20, "camera": {"width": 256, "height": 192, "hz": 1.4},
@@ -44,9 +47,10 @@ def test_tiny_scenario_writes_a_complete_report_and_repeats_exactly(tmp_path, ca
     assert [w["type"] for w in windows] == ["camera_dropout", "dust", "scan_delay"]
     during = windows[0]["during"]["alter"]
     assert during["frames"] >= 3 and during["lidar_fallback_fraction"] is not None
+    assert set(windows[0]["switches"]) == {"alter", "alter_no_ms", "alter_no_adapt"}
     assert "rest" in metrics["faults"]
     report = (out / "report.md").read_text()
-    assert "Per fault window" in report
+    assert "Per fault window" in report and "Switches:" in report
     assert "| ALTER |" in report and "LiDAR-only" in report
     for png in ("miou_over_time.png", "source_over_time.png", "samples.png"):
         img = cv2.imread(str(out / png))
@@ -71,3 +75,15 @@ def test_every_fault_in_one_run_crashes_nothing(tmp_path):
     assert len(metrics["faults"]["windows"]) == len(ALL_FAULTS)
     for name, m in metrics["methods"].items():
         assert m["frames"] > 10 and m["miou_h"] is not None and 0 <= m["miou_h"] <= 1, name
+
+
+def test_switches_count_frames_into_the_fault_and_seconds_after_it():
+    t = [10.0, 10.7, 11.4, 12.1, 12.9, 13.6, 14.3, 15.0, 15.7]
+    tl = Timeline(t=t, source={"alter": ["head 0", "head 0", "head 0", "lidar", "lidar", "lidar", "lidar", "head 1",
+                                         "head 1"],
+                               "alter_no_ms": ["head 0"] * 9,
+                               "alter_no_adapt": ["head 0"] * 2 + ["lidar"] * 7})
+    got = RunScoring.switches(SimpleNamespace(timeline=tl), 11.0, 14.0)
+    assert got["alter"] == {"lidar_from_frame": 2, "visual_head_after_s": 1.0}
+    assert got["alter_no_ms"] == {"lidar_from_frame": None, "visual_head_after_s": 0.3}
+    assert got["alter_no_adapt"] == {"lidar_from_frame": 1, "visual_head_after_s": None}
