@@ -4,7 +4,6 @@ the same scenario and seed twice give the same metrics.json (wall times aside)."
 from __future__ import annotations
 
 import json
-
 from types import SimpleNamespace
 
 import cv2
