@@ -212,7 +212,12 @@ def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: 
     if what == "loop":
         from scenarios.bench_loop import bench_loop
 
-        figures = bench_loop(scenario, seconds, quick=quick, speed_mps=speed_mps)
+        partial = None if json_path is None else json_path.with_name(json_path.stem + ".partial.json")
+        if partial is not None:
+            partial.parent.mkdir(parents=True, exist_ok=True)
+        figures = bench_loop(scenario, seconds, quick=quick, speed_mps=speed_mps, partial=partial)
+        if partial is not None:
+            partial.unlink(missing_ok=True)
     elif what == "learn":
         from scenarios.bench_learn import bench_learn
 

@@ -5,6 +5,7 @@ the MuJoCo model, the renderer) is timed on its own and left out of the real-tim
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import tempfile
@@ -91,15 +92,23 @@ def current_rss_mb() -> float:
 
 
 class MemoryTrace:
-    """Process memory (MiB) against simulated time, sampled every ``every_s`` seconds of the drive."""
+    """Process memory (MiB) against simulated time, sampled every ``every_s`` seconds of the drive; with
+    ``partial``, the trace so far is rewritten there at every sample, so a long soak that is stopped early
+    still leaves its memory curve."""
 
-    def __init__(self, every_s: float = 5.0) -> None:
-        self.every_s, self.t, self.mb = every_s, [], []
+    def __init__(self, every_s: float = 5.0, partial: Path | None = None) -> None:
+        self.every_s, self.t, self.mb, self.partial = every_s, [], [], partial
 
     def __call__(self, f: FrameRecord) -> None:
         if not self.t or f.image.t >= self.t[-1] + self.every_s:
             self.t.append(round(f.image.t, 1))
             self.mb.append(round(current_rss_mb(), 1))
+            if self.partial is not None:
+                self.partial.write_text(json.dumps(self.figures()) + "\n")
+
+    def figures(self) -> dict:
+        return {"rss_growth_mb_per_min": self.growth_mb_per_min(),
+                "rss_mb_over_time": [{"t_s": t, "rss_mb": m} for t, m in zip(self.t, self.mb, strict=True)]}
 
     def growth_mb_per_min(self) -> float | None:
         """Slope of a line fitted to the second half of the trace (after the caches and buffers fill)."""
@@ -111,13 +120,14 @@ class MemoryTrace:
 
 
 def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False,
-               speed_mps: float | None = None) -> dict:
-    """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests)."""
+               speed_mps: float | None = None, partial: Path | None = None) -> dict:
+    """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests); ``partial`` receives
+    the memory trace as it grows (removed when the run completes)."""
     sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
-    trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0), StageClock()
+    trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock()
     with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
         t0 = time.perf_counter()
         metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace)
@@ -142,6 +152,5 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
         "peak_rss_mb": round(peak_rss_mb()),
-        "rss_growth_mb_per_min": trace.growth_mb_per_min(),
-        "rss_mb_over_time": [{"t_s": t, "rss_mb": m} for t, m in zip(trace.t, trace.mb, strict=True)],
+        **trace.figures(),
     }

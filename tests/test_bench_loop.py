@@ -86,6 +86,15 @@ def test_memory_trend_is_fitted_on_the_second_half():
     assert flat.t == [0.0, 1.0, 2.0, 3.0, 4.0] and len(flat.mb) == 5
 
 
+def test_memory_trace_so_far_is_kept_on_disk(tmp_path):
+    partial = tmp_path / "soak.partial.json"
+    trace = MemoryTrace(every_s=1.0, partial=partial)
+    for i in range(3):
+        trace(SimpleNamespace(image=SimpleNamespace(t=float(i))))
+        kept = json.loads(partial.read_text())["rss_mb_over_time"]
+        assert [s["t_s"] for s in kept] == [float(k) for k in range(i + 1)] and kept[-1]["rss_mb"] > 0
+
+
 @pytest.mark.slow
 def test_bench_loop_prints_every_stage(tmp_path):
     out = tmp_path / "loop.json"
@@ -98,3 +107,4 @@ def test_bench_loop_prints_every_stage(tmp_path):
     assert figures["stage_calls"]["render"] > 0 and figures["stage_calls"]["training"] > 0
     assert figures["realtime_factor"] > 0 and figures["peak_rss_mb"] > 0
     assert figures["limiting_stage"] in STAGES
+    assert not (tmp_path / "loop.partial.json").exists(), "the partial trace is removed once the run completes"
