@@ -24,7 +24,7 @@ from alter.model.frame_cache import FrameCache, ModelInput
 from scenarios.bench import peak_rss_mb
 from scenarios.closed_loop import FrameRecord
 from scenarios.pretrained import pretrained_heads
-from scenarios.schema import Scenario, load_scenario
+from scenarios.schema import Scenario, load_scenario, validate_scenario
 from scenarios.stage_clock import StageClock
 from sim.drive import Drive
 from sim.sensors.camera import Camera
@@ -79,7 +79,7 @@ def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = No
         for w in raw["evaluation"] + raw["faults"]:
             w["start_s"] *= k
             w["end_s"] *= k
-    return Scenario.model_validate(raw)
+    return validate_scenario(raw, f"{name} with --seconds {seconds} --speed {speed_mps}")
 
 
 def current_rss_mb() -> float:

@@ -180,8 +180,13 @@ def load_scenario(name_or_path: str | Path, seed: int | None = None) -> Scenario
         raise ScenarioError(f"{path}: expected a mapping of scenario fields, got {type(raw).__name__}")
     if seed is not None:
         raw["seed"] = seed
+    return validate_scenario(raw, str(path))
+
+
+def validate_scenario(raw: dict, origin: str) -> Scenario:
+    """A scenario from its fields; raises ScenarioError naming ``origin``, the field and the problem."""
     try:
         return Scenario.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise ScenarioError(f"{path}: {_location(err)}: {err['msg']}") from None
+        raise ScenarioError(f"{origin}: {_location(err)}: {err['msg']}") from None

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 import pytest
 
 from scenarios.bench_loop import STAGES, MemoryTrace, loop_scenario
+from scenarios.schema import ScenarioError
 from scenarios.stage_clock import StageClock
 
 
@@ -71,6 +72,14 @@ def test_a_longer_drive_stretches_route_and_windows():
     assert math.isclose(long.evaluation[0].end_s, 4 * base.evaluation[0].end_s)
     slow = loop_scenario("forest_seq1", 600.0, speed_mps=3.0)
     assert slow.speed_mps == 3.0 and math.isclose(sum(s.length_m for s in slow.route), 1800.0)
+
+
+def test_a_bad_speed_is_a_clean_error_naming_the_flag():
+    with pytest.raises(ScenarioError, match=r"--speed 1.0: speed_mps: Input should be greater than 1"):
+        loop_scenario("forest_seq1", 1800.0, 1.0)
+    r = subprocess.run([sys.executable, "-m", "scenarios.cli", "bench", "loop", "--seconds", "60", "--speed", "0.5"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
 def test_memory_trend_is_fitted_on_the_second_half():
