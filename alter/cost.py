@@ -36,7 +36,7 @@ def object_height_of_objects(height: np.ndarray, res: float, cfg: CostConfig) ->
         return height
     r = max(int(round(cfg.inflate_m / res)), 1)
     disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-    tall = np.nan_to_num(height, nan=0.0) >= cfg.h_thresh_m
-    near = cv2.dilate(tall.astype(np.uint8), disk) > 0
-    flank = near & (np.nan_to_num(height, nan=0.0) >= cfg.inflate_min_m)
+    seen = np.nan_to_num(height, nan=0.0)
+    near = cv2.dilate((seen >= cfg.h_thresh_m).astype(np.uint8), disk) > 0
+    flank = near & (seen >= cfg.inflate_min_m)
     return np.where(flank, np.maximum(height, cfg.h_thresh_m), height)
