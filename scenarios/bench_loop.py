@@ -119,6 +119,16 @@ class MemoryTrace:
         return round(float(slope) * 60.0, 2)
 
 
+def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float) -> dict:
+    """CPU seconds (all threads of the process, and the loop's own thread) per simulated second, and the
+    mean number of cores busy: a loop that needs more core-seconds per simulated second than the machine
+    has cores cannot run in real time there, however its stages overlap."""
+    return {"cpu_core_s_per_sim_s": round(cpu_s / max(sim_s, 1e-9), 3),
+            "main_thread_cpu_s_per_sim_s": round(main_cpu_s / max(sim_s, 1e-9), 3),
+            "cores_busy": round(cpu_s / max(wall_s, 1e-9), 2),
+            "realtime_factor_bound_by_cpu": round(sim_s * (os.cpu_count() or 1) / max(cpu_s, 1e-9), 3)}
+
+
 def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False,
                speed_mps: float | None = None, partial: Path | None = None) -> dict:
     """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests); ``partial`` receives
@@ -129,9 +139,10 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
     trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock()
     with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
-        t0 = time.perf_counter()
+        t0, cpu0, main0 = time.perf_counter(), time.process_time(), time.thread_time()
         metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace)
         total_s = time.perf_counter() - t0
+        cpu_s, main_cpu_s = time.process_time() - cpu0, time.thread_time() - main0
     setup_s = clock.seconds.pop("setup", 0.0)
     loop_s = sum(clock.seconds.values())
     shares = clock.shares(loop_s)
@@ -145,6 +156,7 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "realtime_factor": round(metrics["sim_s"] / loop_s, 3),
         "realtime_factor_with_setup": round(metrics["sim_s"] / (loop_s + setup_s), 3),
         "loop_wall_s": round(loop_s, 1), "setup_s": round(setup_s, 1), "run_wall_s": round(total_s, 1),
+        **cpu_figures(cpu_s, main_cpu_s, total_s, metrics["sim_s"]),
         "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},

@@ -189,6 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from scenarios.blas_threads import single_threaded_blas
+
+    single_threaded_blas()
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, RuntimeError) as exc:

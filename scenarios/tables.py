@@ -34,9 +34,11 @@ def _threads(workers: int) -> int:
 def _run_one(name: str, seed: int, out: str, threads: int) -> str:
     import torch
 
+    from scenarios.blas_threads import single_threaded_blas
     from scenarios.runner import run_scenario
 
     torch.set_num_threads(threads)
+    single_threaded_blas()
     sc = load_scenario(name, seed=seed)
     run_scenario(sc, Path(out), name, progress=False)
     return out
@@ -47,10 +49,12 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str) -> str:
 
     from alter.model.encoder import FrozenEncoder
     from alter.model.frame_cache import FrameCache, ModelInput
+    from scenarios.blas_threads import single_threaded_blas
     from scenarios.pretrained import pretrained_heads
     from scenarios.runner import pretrain_config
 
     torch.set_num_threads(threads)
+    single_threaded_blas()
     sc = load_scenario(like)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     pretrained_heads(list(names), cache, pretrain_config(sc), log=lambda s: None, show_progress=False)

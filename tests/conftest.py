@@ -9,11 +9,13 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import pytest  # noqa: E402
 import yaml  # noqa: E402
 
+from scenarios.blas_threads import single_threaded_blas  # noqa: E402
 from sim.world.biome import resolve_biome_path  # noqa: E402
 from sim.world.route import RouteSpec, Segment  # noqa: E402
 from sim.world.terrain import TerrainSpec  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
+single_threaded_blas()  # as the command line runs, so the tests time and compute what users get
 SMALL_TERRAIN = TerrainSpec(corridor_m=70.0)
 
 
