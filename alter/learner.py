@@ -87,14 +87,31 @@ class CycleRecord:
 _WORKERS: dict[int, ThreadPoolExecutor] = {}
 
 
+def training_threads() -> int:
+    """Torch threads a training cycle runs on: all of the caller's but one, at least one, so the loop keeps a
+    core while a cycle trains (on 2 cores, cycles on 2 threads cost the loop ~1 core-s per simulated second
+    more CPU and cut its real-time factor from 0.62 to 0.50, for the same accuracy)."""
+    return max(1, torch.get_num_threads() - 1)
+
+
 def _training_worker() -> ThreadPoolExecutor:
-    """One training thread per torch thread count, shared by the learners of a process so that their
-    cycles queue rather than compete for the cores; it runs torch with the caller's thread count."""
-    n = torch.get_num_threads()
+    """One training thread per thread count, shared by the learners of a process so that their cycles queue
+    rather than compete for the cores."""
+    n = training_threads()
     if n not in _WORKERS:
         _WORKERS[n] = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=torch.set_num_threads,
                                          initargs=(n,))
     return _WORKERS[n]
+
+
+def _on_threads(n: int, fn: Callable, *args):
+    """``fn(*args)`` with torch on ``n`` threads, as the training thread runs it (same numbers either way)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        return fn(*args)
+    finally:
+        torch.set_num_threads(before)
 
 
 class AlterLearner:
@@ -139,7 +156,7 @@ class AlterLearner:
             result = _training_worker().submit(self._train, *job)
         else:
             result = Future()
-            result.set_result(self._train(*job))
+            result.set_result(_on_threads(training_threads(), self._train, *job))
         self.pending.append((record.publish_at, head, result))
         self.cycles.append(record)
         return record

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from alter.learner import LearnerConfig
+from alter.learner import LearnerConfig, training_threads
 from alter.model.checkpoint import VERSION, CheckpointError, load_heads, save_heads
 from alter.model.ensemble import Head
 from alter.model.frame_cache import FrameCache
@@ -46,10 +46,10 @@ def code_fingerprint() -> str:
 
 def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int]) -> str:
     """A hash of the pretraining scenarios (as validated), the learner configuration, the input size, the
-    checkpoint version and the shaping code."""
+    checkpoint version, the shaping code and the training's thread count (torch's sums differ with it)."""
     blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "learner": repr(config),
-                       "input": list(input_size), "checkpoint_version": VERSION, "code": code_fingerprint()},
-                      sort_keys=True)
+                       "input": list(input_size), "checkpoint_version": VERSION, "code": code_fingerprint(),
+                       "training_threads": training_threads()}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
