@@ -1,14 +1,21 @@
 """ALTER end to end on a sensor log: one near-to-far labeler feeding any number of learners (ALTER, its
 ablations, the Adaptive SVM), all handed the same frames. The LiDAR-only view of a frame is ray cast at
-most once, and only when some learner falls back to it."""
+most once, and only when some learner falls back to it.
+
+With a deferred labeler (``LabelWorker``) a sweep's labels are handed to the learners only before the next
+image (or when asked for), stamped with the time they became ready: the learners see the same calls with
+the same times as with a direct labeler, so every prediction is the same."""
 
 from __future__ import annotations
 
+from collections import deque
+from concurrent.futures import Future
 from typing import Protocol
 
 import numpy as np
 
 from alter.frames import CameraImage, LidarSweep, PoseStamped
+from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 
@@ -26,10 +33,12 @@ class Learner(Protocol):
 class AlterPipeline:
     """Feed odometry, sweeps and images in time order; ``add_image`` returns every learner's prediction."""
 
-    def __init__(self, labeler: NearToFarLabeler, learners: dict[str, Learner]) -> None:
+    def __init__(self, labeler: NearToFarLabeler | LabelWorker, learners: dict[str, Learner]) -> None:
         self.labeler, self.learners = labeler, learners
         self.now = -np.inf
         self._last: dict[str, float] = {}
+        self._due: deque[tuple[float, Future | list]] = deque()
+        """(time they became ready, the labels or their future) of each sweep, not yet handed on."""
         self.labels: list[tuple[CameraImage, ImageLabel]] = []
         """Labels that became ready since the last ``take_labels`` (for scoring the labels themselves)."""
 
@@ -48,15 +57,26 @@ class AlterPipeline:
     def add_sweep(self, sweep: LidarSweep) -> None:
         """Insert a sweep, then hand every label that became ready to every learner."""
         self._clock("lidar", sweep.t_end)
+        if isinstance(self.labeler, LabelWorker):
+            self._due.append((self.now, self.labeler.add_sweep(sweep)))
+            return
         self.labeler.add_sweep(sweep)
-        for image, label in self.labeler.ready():
-            self.labels.append((image, label))
-            for learner in self.learners.values():
-                learner.add_label(image, label.cost, self.now)
+        self._due.append((self.now, self.labeler.ready()))
+        self._deliver()
+
+    def _deliver(self) -> None:
+        """Hand every label made ready so far to every learner, in order, with the time it became ready."""
+        while self._due:
+            now, ready = self._due.popleft()
+            for image, label in (self.labeler.result(ready) if isinstance(ready, Future) else ready):
+                self.labels.append((image, label))
+                for learner in self.learners.values():
+                    learner.add_label(image, label.cost, now)
 
     def add_image(self, image: CameraImage) -> dict[str, Prediction]:
         """Queue the image for labelling and return each learner's prediction for it."""
         self._clock("camera", image.t)
+        self._deliver()
         self.labeler.add_image(image)
         view: list[np.ndarray] = []
 
@@ -68,7 +88,9 @@ class AlterPipeline:
         return {name: learner.predict(image, self.now, lidar_view) for name, learner in self.learners.items()}
 
     def wait(self) -> None:
-        """Block until every learner's training started so far has ended (call at the end of a log)."""
+        """Block until every label is handed on and every learner's training started so far has ended (call at
+        the end of a log)."""
+        self._deliver()
         for learner in self.learners.values():
             if hasattr(learner, "wait"):
                 learner.wait()
@@ -86,5 +108,12 @@ class AlterPipeline:
         return {}
 
     def take_labels(self) -> list[tuple[CameraImage, ImageLabel]]:
+        """The labels handed on since the last call (with a deferred labeler, only those already handed on:
+        call ``wait`` first to have them all)."""
         out, self.labels = self.labels, []
         return out
+
+    def close(self) -> None:
+        """Stop a labeler's thread, if it has one."""
+        if isinstance(self.labeler, LabelWorker):
+            self.labeler.close()

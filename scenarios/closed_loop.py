@@ -8,6 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from alter.frames import CameraImage
+from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
@@ -46,16 +47,26 @@ class DriveResult:
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
               faults: FaultSchedule | None = None, keep: bool = True,
-              on_labels: Callable[[list], None] | None = None) -> DriveResult:
+              on_labels: Callable[[list], None] | None = None, label_thread: bool = True) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
-    faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they become ready
-    (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the result,
-    so memory stays flat however long the drive (each frame's image and truth take ~4 MB at 512x384)."""
+    faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they are handed to the
+    learners (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the
+    result, so memory stays flat however long the drive (each frame's image and truth take ~4 MB at
+    512x384). ``label_thread`` labels on a thread of its own, beside the drive (same results)."""
     drive = Drive(world, spec)
     faults = faults if faults is not None else FaultSchedule()
-    pipe = AlterPipeline(NearToFarLabeler(lidar_extrinsic(drive.sim)), learners)
+    labeler = NearToFarLabeler(lidar_extrinsic(drive.sim))
+    pipe = AlterPipeline(LabelWorker(labeler) if label_thread else labeler, learners)
     frames, labels = [], []
     sim_s = 0.0
+
+    def take_labels() -> None:
+        fresh = pipe.take_labels()
+        if fresh and on_labels is not None:
+            on_labels(fresh)
+        if keep:
+            labels.extend(fresh)
+
     try:
         for m in drive.run(seconds):
             if isinstance(m, OdometrySample):
@@ -65,11 +76,6 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
             elif isinstance(m, LidarScan):
                 for scan in faults.lidar_scans(m, m.t_end):
                     pipe.add_sweep(to_sweep(scan))
-                fresh = pipe.take_labels()
-                if fresh and on_labels is not None:
-                    on_labels(fresh)
-                if keep:
-                    labels.extend(fresh)
             else:
                 image = to_image(faults.camera_frame(m.frame))
                 s = drive.route_position_m
@@ -80,7 +86,10 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
                     frames.append(record)
                 if on_frame is not None:
                     on_frame(record)
+                take_labels()
         pipe.wait()
+        take_labels()
     finally:
+        pipe.close()
         drive.close()
     return DriveResult(frames, labels, pipe, sim_s)

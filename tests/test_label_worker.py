@@ -1,0 +1,66 @@
+"""Labelling on its own thread changes when labels arrive, never what they are: one drive with the labeler on
+the loop's thread and on a worker thread gives the same labels, predictions and training, bit for bit; and
+an error raised on the worker reaches the caller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from alter.frames import LidarSweep, PoseStamped
+from alter.label_worker import LabelWorker
+from alter.labels import NearToFarLabeler
+from alter.learner import AlterLearner, LearnerConfig
+from alter.lidar_only import LidarOnly
+from alter.model.encoder import FrozenEncoder
+from alter.model.frame_cache import FrameCache, ModelInput
+from alter.model.trainer import TrainConfig
+from scenarios.closed_loop import run_drive
+from sim.drive import DriveSpec
+from sim.sensors.camera import CameraSpec
+
+SPEC = DriveSpec(camera_hz=1.4, camera=CameraSpec(native_width=256, native_height=188, width=128, height=128))
+
+
+def _drive(world, label_thread: bool):
+    torch.manual_seed(0)
+    cache = FrameCache(FrozenEncoder(), ModelInput(128, 128))
+    alter = AlterLearner(cache, LearnerConfig(train=TrainConfig(steps_per_cycle=2, l_usable=1e9),
+                                              publish_latency_s=2.0))
+    out = run_drive(world, 20.0, {"alter": alter, "lidar_only": LidarOnly()}, SPEC, label_thread=label_thread)
+    return out, alter
+
+
+def test_the_worker_thread_gives_the_same_labels_predictions_and_training(small_world):
+    (a, la), (b, lb) = _drive(small_world, False), _drive(small_world, True)
+    assert len(a.labels) >= 20 and len(a.labels) == len(b.labels)
+    for (ia, x), (ib, y) in zip(a.labels, b.labels, strict=True):
+        assert ia.t == ib.t
+        np.testing.assert_array_equal(x.cost, y.cost)
+    sources = [f.predictions["alter"].source for f in a.frames]
+    assert "lidar" in sources and any(s.startswith("head") for s in sources), sources
+    assert sources == [f.predictions["alter"].source for f in b.frames]
+    for fa, fb in zip(a.frames, b.frames, strict=True):
+        for name in ("alter", "lidar_only"):
+            np.testing.assert_array_equal(fa.predictions[name].cost, fb.predictions[name].cost)
+    assert len(la.cycles) >= 1 and [c.losses for c in la.cycles] == [c.losses for c in lb.cycles]
+    assert [c.t_ready for c in la.cycles] == [c.t_ready for c in lb.cycles]
+
+
+def _sweep(t: float) -> LidarSweep:
+    pts = np.array([[5.0, 0.0, 0.0], [6.0, 1.0, 0.0]], np.float32)
+    return LidarSweep(t - 0.1, t, pts, np.array([0.0, 0.05], np.float32))
+
+
+def test_an_error_on_the_worker_reaches_the_caller():
+    worker = LabelWorker(NearToFarLabeler(np.eye(4)))
+    with pytest.raises(ValueError, match="before any odometry"):
+        worker.result(worker.add_sweep(_sweep(1.0)))
+    worker.close()
+    worker = LabelWorker(NearToFarLabeler(np.eye(4)))
+    worker.add_pose(PoseStamped(1.0, np.eye(4)))
+    worker.add_pose(PoseStamped(1.0, np.eye(4)))
+    with pytest.raises(ValueError, match="went backwards or repeated"):
+        worker.result(worker.add_sweep(_sweep(1.1)))
+    worker.close()
