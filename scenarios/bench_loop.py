@@ -17,6 +17,7 @@ import torch
 
 import scenarios.runner as runner
 import sim.drive
+from alter.label_worker import LabelWorker
 from alter.labels import NearToFarLabeler
 from alter.learner import AlterLearner
 from alter.model.encoder import FrozenEncoder
@@ -32,14 +33,16 @@ from sim.sensors.lidar import Lidar
 from sim.simulator import Simulator
 
 DEFAULT_SCENARIO = "forest_seq1"
-STAGES = ("physics", "render", "lidar", "truth", "labelling", "training", "encoder", "inference", "scoring",
-          "other")
+STAGES = ("physics", "render", "lidar", "truth", "labelling", "label wait", "training", "encoder", "inference",
+          "scoring", "other")
 STAGE_NOTES = {
     "physics": "MuJoCo steps and the autopilot",
     "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
     "lidar": "VLP-32C sweep ray cast with Open3D, motion, noise",
     "truth": "per-pixel truth ray cast (class, range, cost)",
-    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels",
+    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels (on the label "
+                 "worker thread, beside the loop: see background_ms_per_sim_s)",
+    "label wait": "the loop waiting for the label worker (before each image, and for the LiDAR-only view)",
     "training": "buffers, head selection, decoder training, usability check",
     "encoder": "frozen EfficientNet-Lite0 encoding of each frame (cached, shared by inference and training)",
     "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
@@ -54,7 +57,8 @@ def _targets() -> list[tuple[object, str, str]]:
             (Lidar, "scan", "lidar"), (sim.drive, "frame_truth", "truth"),
             (NearToFarLabeler, "add_sweep", "labelling"), (NearToFarLabeler, "ready", "labelling"),
             (AlterLearner, "add_label", "training"), (AlterLearner, "predict", "inference"),
-            (NearToFarLabeler, "lidar_only", "inference"), (FrameCache, "encode", "encoder"),
+            (NearToFarLabeler, "lidar_only", "inference"), (LabelWorker, "result", "label wait"),
+            (FrameCache, "encode", "encoder"),
             (runner.RunScoring, "on_frame", "scoring"), (runner.RunScoring, "on_labels", "scoring"),
             (runner, "run_drive", "other"), (Drive, "__init__", "setup")]
 
@@ -160,6 +164,8 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},
+        "background_ms_per_sim_s": {k: round(1e3 * v / max(metrics["sim_s"], 1e-9), 1)
+                                    for k, v in clock.background.items()},
         "limiting_stage": next(iter(shares)),
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],

@@ -65,6 +65,22 @@ def _ray_norms(K: tuple, width: int, rows: int) -> np.ndarray:
     return np.linalg.norm(_pixel_rays(K, width, rows), axis=1).astype(np.float32)
 
 
+def _box_depth(K: np.ndarray, width: int, height: int, T_box_camera: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """z-depth (m, inf: missed) of the vehicle's body box along each pixel's ray. Camera and box ride on one
+    chassis, so this is one fixed image per camera: cached by their relative pose, rounded to 1e-9."""
+    key = (tuple(np.asarray(K, float).ravel()), width, height,
+           tuple(np.round(T_box_camera[:3], 9).ravel()), tuple(np.round(half, 9)))
+    if _box_cache.get("key") != key:
+        d = _pixel_rays(key[0], width, height)
+        norm = _ray_norms(key[0], width, height).astype(float)
+        _box_cache.update(key=key, depth=(ray_box_distance(T_box_camera, half, d / norm[:, None])
+                                          / norm).astype(np.float32))
+    return _box_cache["depth"]
+
+
+_box_cache: dict = {}
+
+
 def cost_from_attributes(surface: np.ndarray, height: np.ndarray, slope: np.ndarray) -> np.ndarray:
     """The table above: continuous cost per hit from its surface, object height (m) and slope (deg)."""
     cost = np.full(surface.shape, np.nan, np.float32)
@@ -104,9 +120,7 @@ def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, w
     surface[hit] = world.hit_surface(face[hit], o, dirs[hit], t[hit])
     depth = np.where(face >= 0, t, np.inf).astype(np.float32)
     if body_box is not None:
-        T_box, half = body_box
-        norm = np.linalg.norm(dirs, axis=1)
-        t_box = ray_box_distance(np.linalg.inv(T_box), half, dirs / norm[:, None], origin=o) / norm
+        t_box = _box_depth(K, width, height, np.linalg.inv(body_box[0]) @ pose_camera_in_world, body_box[1])
         mine = t_box < depth
         surface[mine], depth[mine] = Surface.VEHICLE, t_box[mine]
     cost = cost_from_attributes(surface, tri.object_height[f], tri.slope_deg[f])

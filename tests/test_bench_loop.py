@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+import threading
 from types import SimpleNamespace
 
 import pytest
@@ -60,7 +61,19 @@ def test_patches_are_restored_even_when_the_block_raises():
     with pytest.raises(KeyError), clock.installed([(Work, "outer", "a"), (Work, "broken", "b")]):
         Work(Ticker()).broken()
     assert (Work.outer, Work.broken) == originals
-    assert clock.calls == {"b": 1} and not clock._stack
+    assert clock.calls == {"b": 1} and not any(clock._stacks.values())
+
+
+def test_stages_on_another_thread_are_kept_apart():
+    tick = Ticker()
+    clock = StageClock(now=tick)
+    with clock.installed([(Work, "outer", "a"), (Work, "inner", "b")]):
+        worker = threading.Thread(target=Work(tick).outer)
+        worker.start()
+        worker.join()
+        Work(tick).inner()
+    assert clock.seconds == {"b": 5.0} and clock.calls == {"b": 1}
+    assert clock.background == {"a": 3.0, "b": 5.0} and clock.background_calls == {"a": 1, "b": 1}
 
 
 def test_a_longer_drive_stretches_route_and_windows():

@@ -60,3 +60,26 @@ def test_truth_frame_shows_trail_grass_and_trees(small_world):
     # the trail is straight ahead at the start: the bottom-centre pixel is trail, low cost
     assert truth.surface[-1, 256] == Surface.TRAIL
     assert truth.traversability[-1, 256] == Traversability.LOW
+
+
+def test_the_body_box_masks_the_pixels_it_covers_wherever_the_vehicle_is(small_world):
+    """A box in front of the camera: its pixels read VEHICLE at the box's z-depth, from a cached image that
+    holds however the vehicle (camera and box together) is placed in the world."""
+    K = np.array([[100.0, 0.0, 64.0], [0.0, 100.0, 48.0], [0.0, 0.0, 1.0]])
+    half = np.array([0.5, 0.5, 0.5])
+    T_cam_box = np.eye(4)
+    T_cam_box[:3, 3] = [0.3, 0.2, 2.0]  # box centre 2 m ahead (z forward), a little right and down
+    for yaw in (0.0, 0.7):
+        T_world_cam = np.eye(4)
+        c, s = np.cos(yaw), np.sin(yaw)
+        looking_along_x = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # OpenCV axes
+        T_world_cam[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ looking_along_x
+        T_world_cam[:3, 3] = [10.0 + yaw, -5.0, 30.0]  # above the ground, nothing else in the way
+        truth = frame_truth(small_world, K, T_world_cam, 128, 96, (T_world_cam @ T_cam_box, half))
+        mine = truth.surface == Surface.VEHICLE
+        u, v = np.meshgrid(np.arange(128) + 0.5, np.arange(96) + 0.5)
+        x, y = (u - K[0, 2]) / K[0, 0] * 1.5, (v - K[1, 2]) / K[1, 1] * 1.5  # the box's front face, z = 1.5 m
+        inside = (np.abs(x - 0.3) < 0.49) & (np.abs(y - 0.2) < 0.49)
+        assert inside.sum() > 100 and mine[inside].all()
+        np.testing.assert_allclose(truth.depth_m[inside], 1.5, atol=1e-4)
+        assert np.isnan(truth.cost[mine]).all()
