@@ -1,72 +1,136 @@
-"""The near-to-far labeler on a thread of its own, as the real system labels beside the drive: every call is
-queued in order and run there, so the caller drives on while sweeps are inserted and labels cast. The
-labeler sees the same calls in the same order as when called directly, so its labels are the same, bit for
-bit; only when the caller gets them changes (``AlterPipeline`` hands them on before the next image)."""
+"""The near-to-far labeler in a process of its own, as the real system labels beside the drive: every call is
+sent over a pipe in order and run there, so the caller drives on while sweeps are inserted and labels cast,
+on another core and without sharing Python's lock. The labeler sees the same calls in the same order as when
+called directly, so its labels are the same, bit for bit; only when the caller gets them changes
+(``AlterPipeline`` hands them on before the next image).
+
+A thread was tried first: on 2 cores it gained nothing (real-time factor 0.62 either way), its labelling
+taking twice as long as on the loop's own thread while the two shared the interpreter lock."""
 
 from __future__ import annotations
 
-from collections import deque
+import multiprocessing
+import time
+import traceback
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 
+import numpy as np
+
+from alter.config import AlterLabelConfig
 from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.labels import ImageLabel, NearToFarLabeler
 
+_ERRORS = {"ValueError": ValueError, "TypeError": TypeError, "FileNotFoundError": FileNotFoundError}
+
+
+@dataclass(frozen=True)
+class Ticket:
+    """A call whose answer is still on its way (``LabelWorker.result`` waits for it)."""
+
+    id: int
+
 
 class LabelWorker:
-    """Wraps a ``NearToFarLabeler``; ``add_sweep`` returns a future of the labels that sweep makes ready."""
+    """A ``NearToFarLabeler`` in a child process; ``add_sweep`` returns a ticket for the labels that sweep
+    makes ready. ``init`` (a module-level function) runs first in the child, e.g. to set thread pools."""
 
-    deferred = True
-
-    def __init__(self, labeler: NearToFarLabeler) -> None:
-        self.labeler = labeler
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="alter-label")
+    def __init__(self, T_base_lidar: np.ndarray, config: AlterLabelConfig = AlterLabelConfig(),
+                 init: Callable[[], None] | None = None) -> None:
+        ctx = multiprocessing.get_context("spawn")  # a fork of a process with running thread pools can hang
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_serve, args=(child, np.asarray(T_base_lidar, float), config, init),
+                                 name="alter-label", daemon=True)
+        self._proc.start()
+        child.close()
         self._poses: list[PoseStamped] = []
-        self._unchecked: deque[Future] = deque()
-        """Futures nobody waits for (poses, images): their errors surface at the next wait."""
+        self._next = 0
+        self._answers: dict[int, object] = {}
+        self.stats: dict[str, float] = {}
+        """After ``close``: the child's seconds busy with calls (wall) and its CPU seconds, all threads."""
 
-    def _submit(self, fn: Callable, *args) -> Future:
-        if self._poses:
-            poses, self._poses = self._poses, []
-            self._unchecked.append(self._pool.submit(_add_poses, self.labeler, poses))
-        return self._pool.submit(fn, *args)
+    @property
+    def pid(self) -> int | None:
+        return self._proc.pid
+
+    def _send(self, kind: str, payload) -> Ticket:
+        self._next += 1
+        message = (self._next, kind, payload, self._poses)
+        self._poses = []
+        try:
+            self._conn.send(message)
+        except (BrokenPipeError, OSError):
+            self.result(Ticket(-1))  # raises the child's last word: its error, or that it ended
+        return Ticket(self._next)
 
     def add_pose(self, sample: PoseStamped) -> None:
         """Odometry goes over with the next sweep or image (the labeler only reads it then)."""
         self._poses.append(sample)
 
-    def add_sweep(self, sweep: LidarSweep) -> Future[list[tuple[CameraImage, ImageLabel]]]:
-        return self._submit(_sweep_then_ready, self.labeler, sweep)
+    def add_sweep(self, sweep: LidarSweep) -> Ticket:
+        return self._send("sweep", sweep)
 
     def add_image(self, image: CameraImage) -> None:
-        self._unchecked.append(self._submit(self.labeler.add_image, image))
+        self._send("image", image)
 
     def lidar_only(self, image: CameraImage) -> ImageLabel:
-        """The LiDAR-only view of an image, once everything queued before it has run."""
-        return self.result(self._submit(self.labeler.lidar_only, image))
+        """The LiDAR-only view of an image, once everything sent before it has run."""
+        return self.result(self._send("lidar_only", image))
 
-    def result(self, future: Future):
-        """``future``'s result, raising first the error of any earlier call that failed."""
-        out = future.result()
-        self.check()
-        return out
-
-    def check(self) -> None:
-        """Raise the error of any finished call nobody waits for."""
-        while self._unchecked and self._unchecked[0].done():
-            self._unchecked.popleft().result()
+    def result(self, ticket: Ticket):
+        """The answer to ``ticket``, raising the error of any call before it that failed."""
+        while ticket.id not in self._answers:
+            try:
+                n, ok, value = self._conn.recv()
+            except EOFError:
+                raise RuntimeError(f"the label process ended unexpectedly (exit code {self._proc.exitcode})") from None
+            if not ok:
+                kind, text = value
+                raise _ERRORS.get(kind, RuntimeError)(text)
+            self._answers[n] = value
+        return self._answers.pop(ticket.id)
 
     def close(self) -> None:
-        """Finish what is queued and stop the thread."""
-        self._pool.shutdown(wait=True)
-        self.check()
+        """Stop the child (what was sent and not waited for is dropped) and keep its ``stats``."""
+        if self._proc.is_alive():
+            try:
+                self._conn.send(None)
+                while True:
+                    n, ok, value = self._conn.recv()
+                    if n is None:
+                        self.stats = value
+                        break
+            except (BrokenPipeError, EOFError, OSError):
+                pass
+            self._proc.join(timeout=30)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join()
+        self._conn.close()
 
 
-def _add_poses(labeler: NearToFarLabeler, poses: list[PoseStamped]) -> None:
-    for p in poses:
-        labeler.add_pose(p)
-
-
-def _sweep_then_ready(labeler: NearToFarLabeler, sweep: LidarSweep) -> list[tuple[CameraImage, ImageLabel]]:
-    labeler.add_sweep(sweep)
-    return labeler.ready()
+def _serve(conn, T_base_lidar: np.ndarray, config: AlterLabelConfig, init: Callable[[], None] | None) -> None:
+    """The child: run each call in order; answer sweeps and LiDAR-only views; on an error, say so and stop."""
+    if init is not None:
+        init()
+    labeler = NearToFarLabeler(T_base_lidar, config)
+    busy_s, cpu0 = 0.0, time.process_time()
+    while (message := conn.recv()) is not None:
+        n, kind, payload, poses = message
+        t0 = time.perf_counter()
+        try:
+            for p in poses:
+                labeler.add_pose(p)
+            if kind == "sweep":
+                labeler.add_sweep(payload)
+                conn.send((n, True, labeler.ready()))
+            elif kind == "image":
+                labeler.add_image(payload)
+            else:
+                conn.send((n, True, labeler.lidar_only(payload)))
+        except Exception as exc:  # noqa: BLE001 - every failure goes back to the caller, named
+            text = str(exc) if isinstance(exc, tuple(_ERRORS.values())) else traceback.format_exc()
+            conn.send((n, False, (type(exc).__name__, text)))
+            return
+        busy_s += time.perf_counter() - t0
+    conn.send((None, True, {"busy_s": busy_s, "cpu_s": time.process_time() - cpu0}))

@@ -2,20 +2,19 @@
 ablations, the Adaptive SVM), all handed the same frames. The LiDAR-only view of a frame is ray cast at
 most once, and only when some learner falls back to it.
 
-With a deferred labeler (``LabelWorker``) a sweep's labels are handed to the learners only before the next
-image (or when asked for), stamped with the time they became ready: the learners see the same calls with
-the same times as with a direct labeler, so every prediction is the same."""
+With a labeler in its own process (``LabelWorker``) a sweep's labels are handed to the learners only before
+the next image (or when asked for), stamped with the time they became ready: the learners see the same calls
+with the same times as with a direct labeler, so every prediction is the same."""
 
 from __future__ import annotations
 
 from collections import deque
-from concurrent.futures import Future
 from typing import Protocol
 
 import numpy as np
 
 from alter.frames import CameraImage, LidarSweep, PoseStamped
-from alter.label_worker import LabelWorker
+from alter.label_worker import LabelWorker, Ticket
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 
@@ -37,8 +36,8 @@ class AlterPipeline:
         self.labeler, self.learners = labeler, learners
         self.now = -np.inf
         self._last: dict[str, float] = {}
-        self._due: deque[tuple[float, Future | list]] = deque()
-        """(time they became ready, the labels or their future) of each sweep, not yet handed on."""
+        self._due: deque[tuple[float, Ticket | list]] = deque()
+        """(time they became ready, the labels or the ticket for them) of each sweep, not yet handed on."""
         self.labels: list[tuple[CameraImage, ImageLabel]] = []
         """Labels that became ready since the last ``take_labels`` (for scoring the labels themselves)."""
 
@@ -68,7 +67,7 @@ class AlterPipeline:
         """Hand every label made ready so far to every learner, in order, with the time it became ready."""
         while self._due:
             now, ready = self._due.popleft()
-            for image, label in (self.labeler.result(ready) if isinstance(ready, Future) else ready):
+            for image, label in (self.labeler.result(ready) if isinstance(ready, Ticket) else ready):
                 self.labels.append((image, label))
                 for learner in self.learners.values():
                     learner.add_label(image, label.cost, now)

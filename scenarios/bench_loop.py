@@ -8,8 +8,11 @@ from __future__ import annotations
 import json
 import os
 import platform
+import resource
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -40,9 +43,9 @@ STAGE_NOTES = {
     "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
     "lidar": "VLP-32C sweep ray cast with Open3D, motion, noise",
     "truth": "per-pixel truth ray cast (class, range, cost)",
-    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels (on the label "
-                 "worker thread, beside the loop: see background_ms_per_sim_s)",
-    "label wait": "the loop waiting for the label worker (before each image, and for the LiDAR-only view)",
+    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels (in the label "
+                 "process, beside the loop: label_process_busy_ms_per_sim_s)",
+    "label wait": "the loop waiting for the label process (before each image, and for the LiDAR-only view)",
     "training": "buffers, head selection, decoder training, usability check",
     "encoder": "frozen EfficientNet-Lite0 encoding of each frame (cached, shared by inference and training)",
     "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
@@ -86,13 +89,60 @@ def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = No
     return validate_scenario(raw, f"{name} with --seconds {seconds} --speed {speed_mps}")
 
 
+def children_peak_rss_mb() -> float:
+    """Peak resident memory of the largest child that ended (MiB): the label process, once closed."""
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+
+
+def _rss_mb(pid: int | str) -> float:
+    pages = int(Path(f"/proc/{pid}/statm").read_text().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
 def current_rss_mb() -> float:
-    """Resident memory of this process now (MiB); the peak where /proc is missing."""
+    """Resident memory now (MiB) of this process and its children (the label process); the peak where /proc
+    is missing."""
     try:
-        pages = int(Path("/proc/self/statm").read_text().split()[1])
-        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+        kids = Path(f"/proc/self/task/{os.getpid()}/children").read_text().split()
+    except OSError:
+        kids = []
+    try:
+        return _rss_mb("self") + sum(_rss_mb(k) for k in kids if Path(f"/proc/{k}/statm").exists())
     except (OSError, ValueError, IndexError):
         return peak_rss_mb()
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its children that ended, all threads."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+class WorkerStats:
+    """The label processes' own figures (busy seconds, CPU seconds), taken as each worker closes."""
+
+    def __init__(self) -> None:
+        self.seen: list[dict[str, float]] = []
+
+    @contextmanager
+    def installed(self) -> Iterator[WorkerStats]:
+        original = LabelWorker.close
+
+        def close(worker: LabelWorker) -> None:
+            original(worker)
+            self.seen.append(worker.stats)
+
+        LabelWorker.close = close
+        try:
+            yield self
+        finally:
+            LabelWorker.close = original
+
+    def figures(self, sim_s: float) -> dict:
+        busy = sum(s.get("busy_s", 0.0) for s in self.seen)
+        cpu = sum(s.get("cpu_s", 0.0) for s in self.seen)
+        return {"label_process_busy_ms_per_sim_s": round(1e3 * busy / max(sim_s, 1e-9), 1),
+                "label_process_cpu_s_per_sim_s": round(cpu / max(sim_s, 1e-9), 3)}
 
 
 class MemoryTrace:
@@ -124,9 +174,9 @@ class MemoryTrace:
 
 
 def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float) -> dict:
-    """CPU seconds (all threads of the process, and the loop's own thread) per simulated second, and the
-    mean number of cores busy: a loop that needs more core-seconds per simulated second than the machine
-    has cores cannot run in real time there, however its stages overlap."""
+    """CPU seconds per simulated second (all threads of the process and of its label process; the loop's own
+    thread) and the mean number of cores busy: a loop that needs more core-seconds per simulated second than
+    the machine has cores cannot run in real time there, however its stages overlap."""
     return {"cpu_core_s_per_sim_s": round(cpu_s / max(sim_s, 1e-9), 3),
             "main_thread_cpu_s_per_sim_s": round(main_cpu_s / max(sim_s, 1e-9), 3),
             "cores_busy": round(cpu_s / max(wall_s, 1e-9), 2),
@@ -141,12 +191,12 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
-    trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock()
-    with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
-        t0, cpu0, main0 = time.perf_counter(), time.process_time(), time.thread_time()
+    trace, clock, workers = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock(), WorkerStats()
+    with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()), workers.installed():
+        t0, cpu0, main0 = time.perf_counter(), _cpu_s(), time.thread_time()
         metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace)
         total_s = time.perf_counter() - t0
-        cpu_s, main_cpu_s = time.process_time() - cpu0, time.thread_time() - main0
+        cpu_s, main_cpu_s = _cpu_s() - cpu0, time.thread_time() - main0
     setup_s = clock.seconds.pop("setup", 0.0)
     loop_s = sum(clock.seconds.values())
     shares = clock.shares(loop_s)
@@ -164,11 +214,10 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},
-        "background_ms_per_sim_s": {k: round(1e3 * v / max(metrics["sim_s"], 1e-9), 1)
-                                    for k, v in clock.background.items()},
+        **workers.figures(metrics["sim_s"]),
         "limiting_stage": next(iter(shares)),
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
-        "peak_rss_mb": round(peak_rss_mb()),
+        "peak_rss_mb": round(peak_rss_mb() + children_peak_rss_mb()),
         **trace.figures(),
     }

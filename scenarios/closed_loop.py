@@ -13,6 +13,7 @@ from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
+from scenarios.blas_threads import single_threaded_blas
 from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
 from sim.sensors.lidar import LidarScan
@@ -47,16 +48,18 @@ class DriveResult:
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
               faults: FaultSchedule | None = None, keep: bool = True,
-              on_labels: Callable[[list], None] | None = None, label_thread: bool = True) -> DriveResult:
+              on_labels: Callable[[list], None] | None = None, label_process: bool = False) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
     faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they are handed to the
     learners (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the
     result, so memory stays flat however long the drive (each frame's image and truth take ~4 MB at
-    512x384). ``label_thread`` labels on a thread of its own, beside the drive (same results)."""
+    512x384). ``label_process`` labels in a process of its own, beside the drive (same results)."""
     drive = Drive(world, spec)
     faults = faults if faults is not None else FaultSchedule()
-    labeler = NearToFarLabeler(lidar_extrinsic(drive.sim))
-    pipe = AlterPipeline(LabelWorker(labeler) if label_thread else labeler, learners)
+    extrinsic = lidar_extrinsic(drive.sim)
+    labeler = (LabelWorker(extrinsic, init=single_threaded_blas) if label_process
+               else NearToFarLabeler(extrinsic))
+    pipe = AlterPipeline(labeler, learners)
     frames, labels = [], []
     sim_s = 0.0
 

@@ -1,6 +1,6 @@
-"""Labelling on its own thread changes when labels arrive, never what they are: one drive with the labeler on
-the loop's thread and on a worker thread gives the same labels, predictions and training, bit for bit; and
-an error raised on the worker reaches the caller."""
+"""Labelling in its own process changes when labels arrive, never what they are: one drive with the labeler
+in the loop's process and in a worker process gives the same labels, predictions and training, bit for bit;
+an error raised in the worker reaches the caller with its message; the worker reports its busy time."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import torch
 
 from alter.frames import LidarSweep, PoseStamped
 from alter.label_worker import LabelWorker
-from alter.labels import NearToFarLabeler
 from alter.learner import AlterLearner, LearnerConfig
 from alter.lidar_only import LidarOnly
 from alter.model.encoder import FrozenEncoder
@@ -23,16 +22,16 @@ from sim.sensors.camera import CameraSpec
 SPEC = DriveSpec(camera_hz=1.4, camera=CameraSpec(native_width=256, native_height=188, width=128, height=128))
 
 
-def _drive(world, label_thread: bool):
+def _drive(world, label_process: bool):
     torch.manual_seed(0)
     cache = FrameCache(FrozenEncoder(), ModelInput(128, 128))
     alter = AlterLearner(cache, LearnerConfig(train=TrainConfig(steps_per_cycle=2, l_usable=1e9),
                                               publish_latency_s=2.0))
-    out = run_drive(world, 20.0, {"alter": alter, "lidar_only": LidarOnly()}, SPEC, label_thread=label_thread)
+    out = run_drive(world, 20.0, {"alter": alter, "lidar_only": LidarOnly()}, SPEC, label_process=label_process)
     return out, alter
 
 
-def test_the_worker_thread_gives_the_same_labels_predictions_and_training(small_world):
+def test_the_worker_process_gives_the_same_labels_predictions_and_training(small_world):
     (a, la), (b, lb) = _drive(small_world, False), _drive(small_world, True)
     assert len(a.labels) >= 20 and len(a.labels) == len(b.labels)
     for (ia, x), (ib, y) in zip(a.labels, b.labels, strict=True):
@@ -54,13 +53,23 @@ def _sweep(t: float) -> LidarSweep:
 
 
 def test_an_error_on_the_worker_reaches_the_caller():
-    worker = LabelWorker(NearToFarLabeler(np.eye(4)))
+    worker = LabelWorker(np.eye(4))
     with pytest.raises(ValueError, match="before any odometry"):
         worker.result(worker.add_sweep(_sweep(1.0)))
     worker.close()
-    worker = LabelWorker(NearToFarLabeler(np.eye(4)))
+    worker = LabelWorker(np.eye(4))
     worker.add_pose(PoseStamped(1.0, np.eye(4)))
     worker.add_pose(PoseStamped(1.0, np.eye(4)))
     with pytest.raises(ValueError, match="went backwards or repeated"):
         worker.result(worker.add_sweep(_sweep(1.1)))
     worker.close()
+
+
+def test_the_worker_labels_and_reports_its_time():
+    worker = LabelWorker(np.eye(4))
+    for k in range(30):
+        worker.add_pose(PoseStamped(0.1 * k, np.eye(4)))
+    tickets = [worker.add_sweep(_sweep(0.1 * k)) for k in range(2, 30)]
+    assert all(worker.result(t) == [] for t in tickets)  # no images: nothing to label
+    worker.close()
+    assert worker.stats["busy_s"] > 0 and worker.stats["cpu_s"] > 0
