@@ -10,6 +10,8 @@ taking twice as long as on the loop's own thread while the two shared the interp
 from __future__ import annotations
 
 import multiprocessing
+import queue
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -46,6 +48,12 @@ class LabelWorker:
         self._poses: list[PoseStamped] = []
         self._next = 0
         self._answers: dict[int, object] = {}
+        self._inbox: queue.Queue = queue.Queue()
+        # Answers are read as they come, on a thread: were they read only when waited for, a large answer
+        # could fill the pipe while this side is still writing a sweep into it, and both would block.
+        self._reader = threading.Thread(target=_read, args=(self._conn, self._inbox), name="alter-label-inbox",
+                                        daemon=True)
+        self._reader.start()
         self.stats: dict[str, float] = {}
         """After ``close``: the child's seconds busy with calls (wall) and its CPU seconds, all threads."""
 
@@ -80,10 +88,12 @@ class LabelWorker:
     def result(self, ticket: Ticket):
         """The answer to ``ticket``, raising the error of any call before it that failed."""
         while ticket.id not in self._answers:
-            try:
-                n, ok, value = self._conn.recv()
-            except EOFError:
-                raise RuntimeError(f"the label process ended unexpectedly (exit code {self._proc.exitcode})") from None
+            message = self._inbox.get()
+            if message is None:
+                self._inbox.put(None)  # for any later wait
+                self._proc.join(timeout=5)
+                raise RuntimeError(f"the label process ended unexpectedly (exit code {self._proc.exitcode})")
+            n, ok, value = message
             if not ok:
                 kind, text = value
                 raise _ERRORS.get(kind, RuntimeError)(text)
@@ -95,18 +105,27 @@ class LabelWorker:
         if self._proc.is_alive():
             try:
                 self._conn.send(None)
-                while True:
-                    n, ok, value = self._conn.recv()
-                    if n is None:
-                        self.stats = value
-                        break
-            except (BrokenPipeError, EOFError, OSError):
+            except (BrokenPipeError, OSError):
                 pass
             self._proc.join(timeout=30)
         if self._proc.is_alive():
             self._proc.kill()
             self._proc.join()
+        self._reader.join(timeout=5)
+        while not self._inbox.empty():
+            message = self._inbox.get()
+            if message is not None and message[0] is None:
+                self.stats = message[2]
         self._conn.close()
+
+
+def _read(conn, inbox: queue.Queue) -> None:
+    """Move every answer from the pipe to ``inbox``; None once the child has gone."""
+    try:
+        while True:
+            inbox.put(conn.recv())
+    except (EOFError, OSError):
+        inbox.put(None)
 
 
 def _serve(conn, T_base_lidar: np.ndarray, config: AlterLabelConfig, init: Callable[[], None] | None) -> None:

@@ -4,11 +4,13 @@ an error raised in the worker reaches the caller with its message; the worker re
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import pytest
 import torch
 
-from alter.frames import LidarSweep, PoseStamped
+from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.label_worker import LabelWorker
 from alter.learner import AlterLearner, LearnerConfig
 from alter.lidar_only import LidarOnly
@@ -73,3 +75,31 @@ def test_the_worker_labels_and_reports_its_time():
     assert all(worker.result(t) == [] for t in tickets)  # no images: nothing to label
     worker.close()
     assert worker.stats["busy_s"] > 0 and worker.stats["cpu_s"] > 0
+
+
+def test_large_answers_never_block_a_caller_that_keeps_sending():
+    """Full-size labels come back while the caller is still writing sweeps into the pipe, never waiting for
+    them until the end: the worker must keep reading its answers, or both sides block on a full pipe."""
+    rng = np.random.default_rng(0)
+    K = np.array([[400.0, 0, 256], [0, 400.0, 192], [0, 0, 1]])
+    cam = np.array([[0.0, 0, 1, 0], [-1, 0, 0, 0], [0, -1, 0, 1.5], [0, 0, 0, 1]])
+    worker = LabelWorker(np.eye(4))
+    done: list = []
+
+    def drive() -> None:
+        tickets = []
+        for k in range(1, 90):
+            t = 0.1 * k
+            worker.add_pose(PoseStamped(t, np.eye(4)))
+            pts = rng.uniform([-30, -30, -1], [30, 30, 2], (50_000, 3)).astype(np.float32)
+            tickets.append(worker.add_sweep(LidarSweep(t - 0.1, t, pts, np.linspace(0, 0.1, 50_000, dtype=np.float32))))
+            if k % 7 == 0:
+                worker.add_image(CameraImage(t, np.zeros((384, 512, 3), np.uint8), K, cam))
+        done.extend(label for t in tickets for _, label in worker.result(t))
+
+    caller = threading.Thread(target=drive, daemon=True)
+    caller.start()
+    caller.join(timeout=120)
+    assert not caller.is_alive(), "caller and label process blocked each other"
+    worker.close()
+    assert len(done) == 5 and all(lab.cost.shape == (192, 512) for lab in done)  # images up to t = 3.9 s
