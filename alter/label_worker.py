@@ -4,8 +4,11 @@ on another core and without sharing Python's lock. The labeler sees the same cal
 called directly, so its labels are the same, bit for bit; only when the caller gets them changes
 (``AlterPipeline`` hands them on before the next image).
 
-A thread was tried first: on 2 cores it gained nothing (real-time factor 0.62 either way), its labelling
-taking twice as long as on the loop's own thread while the two shared the interpreter lock."""
+Measured on the 2-core machine this was built on (loop benchmark, forest_seq1), it does not pay there: the
+loop's real-time factor is 0.62 labelling in-process, 0.44 with this process (its labelling took 1.27 CPU s
+per simulated s against 0.72 in-process, with the thread pools of three busy threads on two cores) and
+0.62 with a worker thread (which shared the interpreter lock). So the scenario runner labels in-process;
+this worker is for a machine with cores to spare, where it has not been measured."""
 
 from __future__ import annotations
 

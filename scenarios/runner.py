@@ -196,7 +196,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
             observe(f)
 
     result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc), keep=False,
-                       on_labels=scoring.on_labels, label_process=True)
+                       on_labels=scoring.on_labels)
     bar.close()
     sim_s = result.sim_s
     wall = time.perf_counter() - t_start
