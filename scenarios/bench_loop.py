@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import resource
 import tempfile
 import time
 from collections.abc import Iterator
@@ -87,11 +86,6 @@ def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = No
             w["start_s"] *= k
             w["end_s"] *= k
     return validate_scenario(raw, f"{name} with --seconds {seconds} --speed {speed_mps}")
-
-
-def children_peak_rss_mb() -> float:
-    """Peak resident memory of the largest child that ended (MiB): the label process, once closed."""
-    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
 
 
 def _rss_mb(pid: int | str) -> float:
@@ -218,6 +212,6 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "limiting_stage": next(iter(shares)),
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
-        "peak_rss_mb": round(peak_rss_mb() + children_peak_rss_mb()),
+        "peak_rss_mb": round(peak_rss_mb()),
         **trace.figures(),
     }
