@@ -113,6 +113,6 @@ class AlterPipeline:
         return out
 
     def close(self) -> None:
-        """Stop a labeler's thread, if it has one."""
+        """Stop the labeler's process, if it has one."""
         if isinstance(self.labeler, LabelWorker):
             self.labeler.close()

@@ -10,8 +10,6 @@ import os
 import platform
 import tempfile
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +17,6 @@ import torch
 
 import scenarios.runner as runner
 import sim.drive
-from alter.label_worker import LabelWorker
 from alter.labels import NearToFarLabeler
 from alter.learner import AlterLearner
 from alter.model.encoder import FrozenEncoder
@@ -35,16 +32,14 @@ from sim.sensors.lidar import Lidar
 from sim.simulator import Simulator
 
 DEFAULT_SCENARIO = "forest_seq1"
-STAGES = ("physics", "render", "lidar", "truth", "labelling", "label wait", "training", "encoder", "inference",
-          "scoring", "other")
+STAGES = ("physics", "render", "lidar", "truth", "labelling", "training", "encoder", "inference", "scoring",
+          "other")
 STAGE_NOTES = {
     "physics": "MuJoCo steps and the autopilot",
     "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
     "lidar": "VLP-32C sweep ray cast with Open3D, motion, noise",
     "truth": "per-pixel truth ray cast (class, range, cost)",
-    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels (in the label "
-                 "process, beside the loop: label_process_busy_ms_per_sim_s)",
-    "label wait": "the loop waiting for the label process (before each image, and for the LiDAR-only view)",
+    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels",
     "training": "buffers, head selection, decoder training, usability check",
     "encoder": "frozen EfficientNet-Lite0 encoding of each frame (cached, shared by inference and training)",
     "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
@@ -59,8 +54,7 @@ def _targets() -> list[tuple[object, str, str]]:
             (Lidar, "scan", "lidar"), (sim.drive, "frame_truth", "truth"),
             (NearToFarLabeler, "add_sweep", "labelling"), (NearToFarLabeler, "ready", "labelling"),
             (AlterLearner, "add_label", "training"), (AlterLearner, "predict", "inference"),
-            (NearToFarLabeler, "lidar_only", "inference"), (LabelWorker, "result", "label wait"),
-            (FrameCache, "encode", "encoder"),
+            (NearToFarLabeler, "lidar_only", "inference"), (FrameCache, "encode", "encoder"),
             (runner.RunScoring, "on_frame", "scoring"), (runner.RunScoring, "on_labels", "scoring"),
             (runner, "run_drive", "other"), (Drive, "__init__", "setup")]
 
@@ -88,55 +82,13 @@ def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = No
     return validate_scenario(raw, f"{name} with --seconds {seconds} --speed {speed_mps}")
 
 
-def _rss_mb(pid: int | str) -> float:
-    pages = int(Path(f"/proc/{pid}/statm").read_text().split()[1])
-    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
-
-
 def current_rss_mb() -> float:
-    """Resident memory now (MiB) of this process and its children (the label process); the peak where /proc
-    is missing."""
+    """Resident memory of this process now (MiB); the peak where /proc is missing."""
     try:
-        kids = Path(f"/proc/self/task/{os.getpid()}/children").read_text().split()
-    except OSError:
-        kids = []
-    try:
-        return _rss_mb("self") + sum(_rss_mb(k) for k in kids if Path(f"/proc/{k}/statm").exists())
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
     except (OSError, ValueError, IndexError):
         return peak_rss_mb()
-
-
-def _cpu_s() -> float:
-    """CPU seconds of this process and of its children that ended, all threads."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
-
-
-class WorkerStats:
-    """The label processes' own figures (busy seconds, CPU seconds), taken as each worker closes."""
-
-    def __init__(self) -> None:
-        self.seen: list[dict[str, float]] = []
-
-    @contextmanager
-    def installed(self) -> Iterator[WorkerStats]:
-        original = LabelWorker.close
-
-        def close(worker: LabelWorker) -> None:
-            original(worker)
-            self.seen.append(worker.stats)
-
-        LabelWorker.close = close
-        try:
-            yield self
-        finally:
-            LabelWorker.close = original
-
-    def figures(self, sim_s: float) -> dict:
-        busy = sum(s.get("busy_s", 0.0) for s in self.seen)
-        cpu = sum(s.get("cpu_s", 0.0) for s in self.seen)
-        return {"label_process_busy_ms_per_sim_s": round(1e3 * busy / max(sim_s, 1e-9), 1),
-                "label_process_cpu_s_per_sim_s": round(cpu / max(sim_s, 1e-9), 3)}
 
 
 class MemoryTrace:
@@ -168,9 +120,9 @@ class MemoryTrace:
 
 
 def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float) -> dict:
-    """CPU seconds per simulated second (all threads of the process and of its label process; the loop's own
-    thread) and the mean number of cores busy: a loop that needs more core-seconds per simulated second than
-    the machine has cores cannot run in real time there, however its stages overlap."""
+    """CPU seconds per simulated second (all threads of the process; the loop's own thread) and the mean
+    number of cores busy: a loop that needs more core-seconds per simulated second than the machine has
+    cores cannot run in real time there, however its stages overlap."""
     return {"cpu_core_s_per_sim_s": round(cpu_s / max(sim_s, 1e-9), 3),
             "main_thread_cpu_s_per_sim_s": round(main_cpu_s / max(sim_s, 1e-9), 3),
             "cores_busy": round(cpu_s / max(wall_s, 1e-9), 2),
@@ -185,12 +137,12 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
-    trace, clock, workers = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock(), WorkerStats()
-    with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()), workers.installed():
-        t0, cpu0, main0 = time.perf_counter(), _cpu_s(), time.thread_time()
+    trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock()
+    with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
+        t0, cpu0, main0 = time.perf_counter(), time.process_time(), time.thread_time()
         metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace)
         total_s = time.perf_counter() - t0
-        cpu_s, main_cpu_s = _cpu_s() - cpu0, time.thread_time() - main0
+        cpu_s, main_cpu_s = time.process_time() - cpu0, time.thread_time() - main0
     setup_s = clock.seconds.pop("setup", 0.0)
     loop_s = sum(clock.seconds.values())
     shares = clock.shares(loop_s)
@@ -208,7 +160,6 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},
-        **workers.figures(metrics["sim_s"]),
         "limiting_stage": next(iter(shares)),
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
