@@ -46,6 +46,39 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _distances(args: argparse.Namespace) -> int:
+    import json
+
+    from tqdm import tqdm
+
+    from alter.domain_distance import distance_table, log_embeddings, short_names, table_md
+    from alter.log import LogError, SensorLog
+    from alter.model.encoder import FrozenEncoder
+    from alter.model.ensemble import EnsembleConfig
+    from alter.model.frame_cache import FrameCache, ModelInput
+
+    try:
+        logs = {name: SensorLog(p) for name, p in zip(short_names(args.log), args.log, strict=True)}
+    except LogError as e:
+        raise ValueError(str(e)) from None
+    cache = FrameCache(FrozenEncoder(), ModelInput(args.width, args.height))
+    embeddings = {}
+    for name, log in logs.items():
+        frames = len(range(0, len(log.camera["t"]), args.every))
+        with tqdm(total=frames, unit="frame", desc=f"encode {name}", disable=args.quiet) as bar:
+            embeddings[name] = log_embeddings(log, cache, args.every, lambda done, total: bar.update(1))
+    table = distance_table(embeddings, args.window, args.step)
+    cfg = EnsembleConfig()
+    print(table_md(table, args.window, cfg.cd_new, cfg.cd_lidar))
+    if args.json:
+        out = {"window_frames": args.window, "cd_new": cfg.cd_new, "cd_lidar": cfg.cd_lidar,
+               "frames": {n: len(e) for n, e in embeddings.items()},
+               "distances": {q: {b: s.as_dict() for b, s in row.items()} for q, row in table.items()}}
+        Path(args.json).write_text(json.dumps(out, indent=1))
+        print(f"distances: wrote {args.json}")
+    return 0
+
+
 def _list(args: argparse.Namespace) -> int:
     from scenarios.schema import CATALOG, load_scenario
 
@@ -169,6 +202,16 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
     rec.add_argument("--quiet", action="store_true", help="no progress bar")
     rec.set_defaults(func=_record)
+    dist = sub.add_parser("distances", help="how far apart sensor logs are in model selection's embedding space")
+    dist.add_argument("log", nargs="+", help="sensor log directories (docs/log-format.md)")
+    dist.add_argument("--window", type=int, default=8, help="query frames (training selection: 8, inference: 10)")
+    dist.add_argument("--step", type=int, default=4, help="frames between query windows")
+    dist.add_argument("--every", type=int, default=1, help="encode every N-th image only")
+    dist.add_argument("--width", type=int, default=512, help="model input width (pixels)")
+    dist.add_argument("--height", type=int, default=384, help="model input height before the top-half crop")
+    dist.add_argument("--json", help="also write the table to this file")
+    dist.add_argument("--quiet", action="store_true", help="no progress bars")
+    dist.set_defaults(func=_distances)
     g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
     g.add_argument("--update", action="store_true", help="rewrite scenarios/ci_baseline.json and print the diff")
     g.add_argument("--out", default="out/gate", help="run directories")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shutil
 
+import cv2
 import numpy as np
 import pytest
 
@@ -91,3 +92,22 @@ def test_record_command_writes_a_log(tmp_path, capsys):
     assert len(SensorLog(out).camera["t"]) == 3 and not (tmp_path / "hill.partial").exists()
     assert main(["record", "--biome", "nowhere", "--seconds", "1", "--out", str(tmp_path / "x"), "--quiet"]) == 2
     assert not (tmp_path / "x").exists()
+
+
+def test_distances_tell_a_log_from_its_blacked_out_copy(live_and_log, tmp_path, capsys):
+    """Model selection's view of two logs: a log's windows lie close to its own bank, a black camera far past
+    CD_LiDAR, so it would fall back; the JSON holds the same table."""
+    *_, log = live_and_log
+    black = tmp_path / "black"
+    shutil.copytree(log.path, black, ignore=shutil.ignore_patterns("sweeps", "truth"))
+    for png in (black / "images").glob("*.png"):
+        cv2.imwrite(str(png), np.zeros((96, 128, 3), np.uint8))
+    out = tmp_path / "d.json"
+    assert main(["distances", str(log.path), str(black), "--window", "4", "--step", "2", "--width", "128",
+                 "--height", "128", "--json", str(out), "--quiet"]) == 0
+    assert "| forest | " in capsys.readouterr().out
+    table = json.loads(out.read_text())["distances"]
+    assert table["forest"]["forest"]["max"] < 0.2
+    assert table["black"]["forest"]["min"] > 0.75 and table["forest"]["black"]["min"] > 0.75
+    assert table["black"]["black"]["max"] < 1e-5
+    assert main(["distances", str(tmp_path / "nowhere"), "--quiet"]) == 2
