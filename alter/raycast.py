@@ -79,6 +79,13 @@ def merge_boxes(idx: np.ndarray, keys_sorted: np.ndarray) -> tuple[np.ndarray, n
     return lo, extent, gy[gx[run]]
 
 
+def facing_faces(lo: np.ndarray, size: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """(B,3,2) bool: which faces of each box (lower corner and extent (B,3)) face ``eye`` (same units):
+    [axis, 0] the lower face, seen from below; [axis, 1] the upper, seen from above. A ray from the eye can
+    enter a closed box only through these (at most three)."""
+    return np.stack([eye < lo, eye > lo + size], axis=2)
+
+
 def hidden_faces(keys_sorted: np.ndarray, box: np.ndarray, lo: np.ndarray, extent: np.ndarray, eye: np.ndarray
                  ) -> np.ndarray:
     """(B,3,2) bool: the faces of each box (lower corner and extent (B,3), voxels; box of each voxel of
@@ -88,9 +95,10 @@ def hidden_faces(keys_sorted: np.ndarray, box: np.ndarray, lo: np.ndarray, exten
     n_boxes = len(lo)
     out = np.zeros((n_boxes, 3, 2), bool)
     pos = np.arange(len(keys_sorted))
+    faces = facing_faces(lo, extent, eye)
     for axis in range(3):
         for side, step in ((0, -1), (1, 1)):
-            facing = eye[axis] < lo[:, axis] if side == 0 else eye[axis] > lo[:, axis] + extent[:, axis]
+            facing = faces[:, axis, side]
             sel = np.nonzero(facing[box])[0]
             k = keys_sorted[sel] + step * KEY_STRIDE[axis]
             if axis == 2:  # the z neighbour of a voxel is its neighbour in key order, if present at all
@@ -118,12 +126,12 @@ def facing_triangles(lo: np.ndarray, size: np.ndarray, eye: np.ndarray, hidden: 
     verts = (lo[:, None, :] + CUBE_V[None] * size[:, None, :]).reshape(-1, 3).astype(np.float32)
     tris, owner = [], []
     boxes = np.arange(len(lo))
+    faces = facing_faces(lo, size, eye)
+    if hidden is not None:
+        faces &= ~hidden
     for axis in range(3):
-        below = eye[axis] < lo[:, axis]
-        above = eye[axis] > lo[:, axis] + size[:, axis]
-        for side, sel in ((0, below), (1, above)):
-            if hidden is not None:
-                sel = sel & ~hidden[:, axis, side]
+        for side in (0, 1):
+            sel = faces[:, axis, side]
             b = boxes[sel]
             t = np.asarray(_FACES[(axis, side)], np.int64)[None] + 8 * b[:, None, None]
             tris.append(t.reshape(-1, 3))
@@ -153,10 +161,11 @@ def cast_voxels(idx: np.ndarray, voxel_m: float, K: np.ndarray, T_world_camera: 
     hidden = hidden_faces(ks, box, lo, extent, T_world_camera[:3, 3] / voxel_m)
     hit_box, depth, dirs, normals = cast_boxes(lo * voxel_m, extent * voxel_m, K, T_world_camera, width, rows,
                                                hidden)
-    hit = hit_box >= 0
+    hit = np.nonzero(hit_box >= 0)[0]
     # step a hundredth of a voxel through the face that was hit (against its eye-facing normal)
-    n = normals[hit] * -np.sign(np.sum(normals[hit] * dirs[hit], axis=1, keepdims=True))
-    p = T_world_camera[:3, 3] + dirs[hit] * depth[hit, None] - n * (0.01 * voxel_m)
+    d, n = dirs[hit], normals[hit]
+    n *= -np.sign(np.einsum("ij,ij->i", n, d))[:, None]
+    p = T_world_camera[:3, 3] + d * depth[hit, None] - n * (0.01 * voxel_m)
     found = lookup(ks, order, np.floor(p / voxel_m).astype(np.int64))
     # a ray grazing an edge may land just outside: fall back to the box's first voxel
     first = np.full(len(lo), -1, np.int64)
