@@ -21,6 +21,7 @@ from alter.adaptive_svm import AdaptiveSvm, SvmConfig
 from alter.learner import LIDAR, AlterLearner, LearnerConfig
 from alter.lidar_only import LidarOnly
 from alter.model.encoder import FrozenEncoder
+from alter.model.ensemble import EnsembleConfig
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
@@ -34,9 +35,11 @@ F15_S = 15.0
 
 
 def learner_config(sc: Scenario) -> LearnerConfig:
-    t = sc.training
+    t, sel = sc.training, sc.selection
     return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
-                                           precision=t.precision), seed=sc.seed)
+                                           precision=t.precision),
+                         ensemble=dataclasses.replace(EnsembleConfig(), cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
+                         seed=sc.seed)
 
 
 def pretrain_config(sc: Scenario) -> LearnerConfig:

@@ -105,6 +105,16 @@ class Training(Strict):
     precision: Literal["auto", "fp32", "bf16"] = "auto"
 
 
+class Selection(Strict):
+    """Model selection's cosine-distance thresholds (the paper's by default; ``alter-sim distances`` measures
+    where a log's domains lie, ALTER-NOTES.md section 5.1)."""
+
+    cd_new: float = Field(0.45, gt=0, le=1)
+    """Above this distance to every head, training copies the nearest into a new head."""
+    cd_lidar: float = Field(0.75, gt=0, le=1)
+    """Above this distance to the nearest usable head, inference falls back to the LiDAR-only view."""
+
+
 class Scenario(Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
@@ -123,6 +133,7 @@ class Scenario(Strict):
     pretrained: list[str] = []
     """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
     training: Training = Training()
+    selection: Selection = Selection()
 
     @property
     def seconds(self) -> float:

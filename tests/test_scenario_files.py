@@ -29,10 +29,23 @@ CASES = {
     "missing biome file": (_mutated(route=[{"biome": "nowhere/desert.yaml", "length_m": 300}]), "route.0.biome",
                            "desert"),
     "unknown method": (_mutated(methods=["alter", "gpt"]), "methods.1", "Input should be"),
+    "threshold out of range": (_mutated(selection={"cd_new": 1.5}), "selection.cd_new", "less than or equal to 1"),
     "overlapping dropouts": (_mutated(faults=[{"type": "camera_dropout", "start_s": 2, "end_s": 9},
                                               {"type": "camera_dropout", "start_s": 5, "end_s": 12}]),
                              "faults", "overlap"),
 }
+
+
+def test_experiments_validate_and_set_the_thresholds():
+    """The experiment files load, and a scenario's thresholds reach the learner (the paper's by default)."""
+    from scenarios.runner import learner_config
+
+    assert learner_config(load_scenario(CATALOG / "forest2_to_hill2.yaml")).ensemble.cd_new == 0.45
+    for path in sorted((CATALOG.parent / "experiments").glob("*.yaml")):
+        sc = load_scenario(path)
+        cfg = learner_config(sc).ensemble
+        assert (cfg.cd_new, cfg.cd_lidar) == (sc.selection.cd_new, sc.selection.cd_lidar)
+        assert cfg.cd_new != 0.45, "an experiment file that changes nothing"
 
 
 def test_the_catalog_validates():
