@@ -35,11 +35,12 @@ SHAPING_CODE = ("alter/**/*.py", "sim/**/*.py", "sim/biomes/*.yaml", "scenarios/
 """Source files whose content shapes a pretrained head: the simulator, ALTER, and the drive that joins them."""
 
 
-@lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """sha256 over the shaping source files (path and bytes, in path order)."""
+@lru_cache(maxsize=4)
+def code_fingerprint(patterns: tuple[str, ...] = SHAPING_CODE) -> str:
+    """sha256 over the source files matching ``patterns`` (path and bytes, in path order): by default those
+    that shape a pretrained head."""
     h = hashlib.sha256()
-    for path in sorted({p for pattern in SHAPING_CODE for p in ROOT.glob(pattern)}):
+    for path in sorted({p for pattern in patterns for p in ROOT.glob(pattern)}):
         h.update(str(path.relative_to(ROOT)).encode() + b"\0" + path.read_bytes())
     return h.hexdigest()
 

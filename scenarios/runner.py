@@ -26,12 +26,14 @@ from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
 from scenarios.metrics import Scorer, fill_sparse, frame_miou
-from scenarios.pretrained import pretrained_heads
+from scenarios.pretrained import code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, world_for
 
 ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
 F15_S = 15.0
+RUN_CODE = ("alter/**/*.py", "sim/**/*.py", "sim/biomes/*.yaml", "scenarios/**/*.py", "scenarios/catalog/*.yaml")
+"""The source whose fingerprint a run records (``metrics.json`` ``code``): everything that can change its figures."""
 
 
 def learner_config(sc: Scenario) -> LearnerConfig:
@@ -207,7 +209,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
     metrics = {"scenario": sc.model_dump(mode="json"), "scenario_file": scenario_file, "seed": sc.seed,
                "sim_s": round(sim_s, 2), "wall_s": round(wall, 1),
                "realtime_factor": round(sim_s / max(drive_wall, 1e-9), 3), "machine": platform.machine(),
-               "methods": scoring.scorer.summary()}
+               "code": code_fingerprint(RUN_CODE)[:16], "methods": scoring.scorer.summary()}
     if sc.faults:
         metrics["faults"] = scoring.fault_summary()
     for m, t in scoring.first_head.items():

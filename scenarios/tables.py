@@ -102,8 +102,18 @@ def write_tables(todo: list[tuple[str, int, Path]], out: Path, tables: dict) -> 
             lines.append(f"| {LABELS[method]} | " + " | ".join(cells) + " |")
         lines.append("")
     seeds = len(next(iter(results.values())))
-    text = (f"# ALTER in simulation: Tables I-III\n\nMean ± standard deviation over {seeds} seed(s).\n\n"
-            + "\n".join(lines))
+    text = (f"# ALTER in simulation: Tables I-III\n\nMean ± standard deviation over {seeds} seed(s). "
+            f"{provenance([r for runs in results.values() for r in runs])}\n\n" + "\n".join(lines))
     (out / "tables.md").write_text(text)
     (out / "tables.json").write_text(json.dumps(data, indent=2) + "\n")
     return out / "tables.md"
+
+
+def provenance(runs: list[dict]) -> str:
+    """Which code the runs came from (``metrics.json`` ``code``: the fingerprint of the source that shapes a
+    run), flagged when a resumed sweep mixes versions."""
+    codes = sorted({r.get("code", "unrecorded") for r in runs})
+    if len(codes) == 1:
+        return f"Every run from code {codes[0]}."
+    counts = ", ".join(f"{c} ({sum(r.get('code', 'unrecorded') == c for r in runs)} runs)" for c in codes)
+    return f"**Warning: the runs come from {len(codes)} versions of the code: {counts}.**"

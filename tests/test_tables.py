@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from scenarios.tables import run_tables
+from scenarios.tables import provenance, run_tables
 
 TINY = {"name": "tiny_table", "seed": 0, "route": [{"biome": "hill", "length_m": 140}], "speed_mps": 8,
         "duration_s": 12, "camera": {"width": 256, "height": 192, "hz": 1.4},
@@ -28,3 +28,11 @@ def test_tables_over_seeds_resume_without_redoing(tmp_path):
     run_tables(2, 1, out, log=said.append, tables=tables)
     assert [p.stat().st_mtime_ns for p in runs] == stamps
     assert "2 of 2 runs done already, 0 to run" in said[0]
+    assert "Every run from code" in text
+
+
+def test_tables_flag_runs_from_mixed_code():
+    """A sweep resumed after a code change would mix versions silently: the tables say so."""
+    assert provenance([{"code": "abc"}, {"code": "abc"}]) == "Every run from code abc."
+    mixed = provenance([{"code": "abc"}, {"code": "def"}, {}])
+    assert "3 versions" in mixed and "abc (1 runs)" in mixed and "unrecorded (1 runs)" in mixed
