@@ -91,7 +91,8 @@ def write_report(out: Path, sc: Scenario, metrics: dict, scoring) -> None:
 Seed {sc.seed}; route {' -> '.join(f"{s.biome} seq {s.sequence} ({s.length_m:g} m)" for s in sc.route)} at
 {sc.speed_mps:g} m/s; camera {sc.camera.width}x{sc.camera.height} at {sc.camera.hz:g} Hz; evaluated {windows};
 faults: {faults}; pretrained on: {', '.join(sc.pretrained) or 'nothing (a fresh head)'}; training budget
-{sc.training.steps_per_cycle} steps per cycle.
+{sc.training.steps_per_cycle} steps per cycle; model selection CD_new {sc.selection.cd_new:g}, CD_LiDAR
+{sc.selection.cd_lidar:g}.
 
 Simulated {metrics['sim_s']:.1f} s in {metrics['wall_s']:.0f} s of wall time (real-time factor of the loop
 {metrics['realtime_factor']:.2f}).
