@@ -48,6 +48,10 @@ class LearnerConfig:
     model_selection: bool = True
     min_labelled_fraction: float = 0.01
     """Labels covering less of the image than this carry no lesson (a LiDAR dropout): not buffered."""
+    min_image_std: float = 1.0
+    """[ours] Images whose pixels vary less than this (grey levels, std over the model's input rows) show
+    nothing (a dead or covered camera): not buffered, so a dropout's LiDAR labels never train a head to map a
+    black image to costs, nor spawn one for it, nor enter the usability check (0: the paper's rule)."""
     background_training: bool = field(default=True, repr=False)
     """Train on a worker thread while the stream goes on, as the real system trains beside the drive; the
     result is awaited when it is due (publication, or the next cycle), so outcomes are the same either way
@@ -85,6 +89,12 @@ class CycleRecord:
 
 
 _WORKERS: dict[int, ThreadPoolExecutor] = {}
+
+
+def shows_anything(pixels: np.ndarray, min_std: float) -> bool:
+    """Whether an image (uint8, any shape) varies by at least ``min_std`` grey levels (std over every value):
+    a black, white or uniformly covered frame does not."""
+    return float(pixels.std()) >= min_std
 
 
 def training_threads() -> int:
@@ -137,6 +147,9 @@ class AlterLearner:
     def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> CycleRecord | None:
         """A label for an earlier image became ready at ``now``; trains when it completes a buffer."""
         if not self.config.adapt or np.isfinite(cost).mean() < self.config.min_labelled_fraction:
+            return None
+        if self.config.min_image_std > 0 and not shows_anything(self.cache.input.crop(image.image),
+                                                                self.config.min_image_std):
             return None
         frame = self.cache.labelled(image, cost)
         self.recent.append(frame)

@@ -29,6 +29,25 @@ def test_empty_labels_are_not_buffered_and_no_head_means_lidar():
     assert p.source == LIDAR and p.cost is view and p.head_id is None
 
 
+def test_black_frames_train_nothing_unless_the_guard_is_off():
+    """A dead camera's frames come with good LiDAR labels; with the guard they never reach a buffer, without
+    it (the paper's rule) they fill one, and its cycle spawns a head for black images."""
+    label = np.full((96, 256), 3.0, np.float32)
+
+    def black(t: float) -> CameraImage:
+        im = _image(t)
+        return CameraImage(t, np.zeros_like(im.image), im.K, im.pose_camera_in_world)
+
+    guarded = AlterLearner(FrameCache(FrozenEncoder(), ModelInput(256, 192)))
+    assert all(guarded.add_label(black(k * 0.7), label, k * 0.7 + 5) is None for k in range(20))
+    assert not guarded.buffers._frames and not guarded.recent and not guarded.ensemble.heads
+    cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=1), min_image_std=0.0)
+    paper = AlterLearner(FrameCache(FrozenEncoder(), ModelInput(256, 192)), cfg)
+    records = [paper.add_label(black(k * 0.7), label, k * 0.7 + 5) for k in range(20)]
+    paper.wait()
+    assert any(r is not None and r.new_head for r in records) and paper.ensemble.heads
+
+
 def test_frame_cache_tells_two_images_of_one_time_apart():
     cache = FrameCache(FrozenEncoder(), ModelInput(256, 192))
     a, b = _image(1.0), _image(2.0)
