@@ -148,8 +148,7 @@ class AlterLearner:
         """A label for an earlier image became ready at ``now``; trains when it completes a buffer."""
         if not self.config.adapt or np.isfinite(cost).mean() < self.config.min_labelled_fraction:
             return None
-        if self.config.min_image_std > 0 and not shows_anything(self.cache.input.crop(image.image),
-                                                                self.config.min_image_std):
+        if not shows_anything(self.cache.input.crop(image.image), self.config.min_image_std):
             return None
         frame = self.cache.labelled(image, cost)
         self.recent.append(frame)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from functools import partial
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
@@ -64,9 +65,8 @@ def _distances(args: argparse.Namespace) -> int:
     cache = FrameCache(FrozenEncoder(), ModelInput(args.width, args.height))
     embeddings = {}
     for name, log in logs.items():
-        frames = len(range(0, len(log.camera["t"]), args.every))
-        with tqdm(total=frames, unit="frame", desc=f"encode {name}", disable=args.quiet) as bar:
-            embeddings[name] = log_embeddings(log, cache, args.every, lambda done, total: bar.update(1))
+        with tqdm(unit="frame", desc=f"encode {name}", disable=args.quiet) as bar:
+            embeddings[name] = log_embeddings(log, cache, args.every, partial(_tick, bar))
     table = distance_table(embeddings, args.window, args.step)
     cfg = EnsembleConfig()
     print(table_md(table, args.window, cfg.cd_new, cfg.cd_lidar))
@@ -77,6 +77,12 @@ def _distances(args: argparse.Namespace) -> int:
         Path(args.json).write_text(json.dumps(out, indent=1))
         print(f"distances: wrote {args.json}")
     return 0
+
+
+def _tick(bar, done: int, total: int) -> None:
+    """Advance a progress bar whose total is known only once the work starts."""
+    bar.total = total
+    bar.update(done - bar.n)
 
 
 def _list(args: argparse.Namespace) -> int:

@@ -26,13 +26,13 @@ from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
 from scenarios.metrics import Scorer, fill_sparse, frame_miou
-from scenarios.pretrained import code_fingerprint, pretrained_heads
+from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, world_for
 
 ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
 F15_S = 15.0
-RUN_CODE = ("alter/**/*.py", "sim/**/*.py", "sim/biomes/*.yaml", "scenarios/**/*.py", "scenarios/catalog/*.yaml")
+RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml")
 """The source whose fingerprint a run records (``metrics.json`` ``code``): everything that can change its figures."""
 
 
@@ -40,7 +40,7 @@ def learner_config(sc: Scenario) -> LearnerConfig:
     t, sel = sc.training, sc.selection
     return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
                                            precision=t.precision),
-                         ensemble=dataclasses.replace(EnsembleConfig(), cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
+                         ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
                          seed=sc.seed)
 
 

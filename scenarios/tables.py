@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -112,8 +113,8 @@ def write_tables(todo: list[tuple[str, int, Path]], out: Path, tables: dict) -> 
 def provenance(runs: list[dict]) -> str:
     """Which code the runs came from (``metrics.json`` ``code``: the fingerprint of the source that shapes a
     run), flagged when a resumed sweep mixes versions."""
-    codes = sorted({r.get("code", "unrecorded") for r in runs})
-    if len(codes) == 1:
-        return f"Every run from code {codes[0]}."
-    counts = ", ".join(f"{c} ({sum(r.get('code', 'unrecorded') == c for r in runs)} runs)" for c in codes)
-    return f"**Warning: the runs come from {len(codes)} versions of the code: {counts}.**"
+    counts = Counter(r.get("code", "unrecorded") for r in runs)
+    if len(counts) == 1:
+        return f"Every run from code {next(iter(counts))}."
+    listed = ", ".join(f"{c} ({n} runs)" for c, n in sorted(counts.items()))
+    return f"**Warning: the runs come from {len(counts)} versions of the code: {listed}.**"
