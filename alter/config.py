@@ -24,6 +24,10 @@ class MapConfig:
     """Scans between sweeps that free voxels the robot has left behind."""
 
 
+PLANARITY_CELLS = ("pillar", "voxel")
+PLANARITY_FROM = ("sv", "eig")
+
+
 @dataclass(frozen=True)
 class FeatureConfig:
     """Ground estimate, object height, slope and planarity (metres, m/m)."""
@@ -40,6 +44,12 @@ class FeatureConfig:
     of each 0.25 m voxel alone (3x3x3 neighbourhood when sparse). Measured separation of trail and grass
     is far better per pillar, see README."""
     planarity_band_m: float = 0.5
+    planarity_from: str = "sv"
+    """[R] l1 >= l2 >= l3 of 2(l2 - l3)/l1 are the singular values of the cell's centred points ("sv": the
+    paper's "SVD on the cell's points") or the covariance eigenvalues, their squares ("eig"). Squaring
+    sinks the planarity of trail cells whose points lie along one or two scan lines (l2 << l1: most of the
+    trail cells scored medium) below that of short grass made anisotropic by sampling noise. Label mIoU
+    beyond 10 m measured on the same drives, eig -> sv: hill 0.61 -> 0.74, forest 0.64 -> 0.73 (README)."""
     filter_radius_m: float = 2.0
     filter_sharpness: float = 5.0
     filter_low_m: float = -3.0
@@ -65,17 +75,23 @@ class FeatureConfig:
     LiDAR cannot see (None: no seeding)."""
     seed_radius_m: float = 2.0
 
+    def __post_init__(self) -> None:
+        for name, allowed in (("planarity_cell", PLANARITY_CELLS), ("planarity_from", PLANARITY_FROM)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+
 
 @dataclass(frozen=True)
 class CostConfig:
     """J = 10 where object height >= h_thresh, else clip(6 - s_p * f_p + s_s * f_s, 0, 6)."""
 
     h_thresh_m: float = 1.0
-    s_p: float = 9.0
-    """[R] with p_offset, maps the measured pillar planarity of trail (about 0.9) to J ~ 1 and of grass
-    (about 0.45) to J ~ 5; the paper's literal s_p = 1, p_offset = 0 can never give a low cost."""
+    s_p: float = 6.0
+    """[R] with p_offset, maps the measured pillar planarity of trail (median 1.2) to J ~ 0 and of grass
+    (median 0.3) to J ~ 6, the low/medium boundary J = 2.5 at planarity 0.83; the paper's literal s_p = 1,
+    p_offset = 0 can never give a low cost."""
     s_s: float = 1.0
-    p_offset: float = 0.35
+    p_offset: float = 0.25
     """[R] f_p = s_p * max(0, planarity - p_offset)."""
     inflate_m: float = 0.25
     """[R] pillars within this of an obstacle pillar (f_h >= h_thresh_m) and standing at least

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from alter.config import FeatureConfig
+from alter.config import PLANARITY_FROM, FeatureConfig
 from alter.voxel_map import VoxelSnapshot, covariance_from_sums, pack
 
 
@@ -85,8 +85,14 @@ def symmetric_eigenvalues(c: np.ndarray) -> np.ndarray:
     return np.stack([e1, e2, e3], 1)
 
 
-def planarity_from_cov(c: np.ndarray) -> np.ndarray:
+def planarity_from_cov(c: np.ndarray, source: str = "sv") -> np.ndarray:
+    """2(l2 - l3)/l1 of covariances (M,3,3): l the singular values of the centred points ("sv", the paper's
+    "SVD on the cell's points") or the covariance eigenvalues, their squares ("eig")."""
     lam = symmetric_eigenvalues(c)
+    if source == "sv":
+        lam = np.sqrt(np.maximum(lam, 0.0))
+    elif source != "eig":
+        raise ValueError(f"planarity_from must be one of {PLANARITY_FROM}, got {source!r}")
     return 2 * (lam[:, 1] - lam[:, 2]) / np.maximum(lam[:, 0], 1e-12)
 
 
@@ -128,16 +134,16 @@ def pillar_planarity(snap: VoxelSnapshot, pillar: np.ndarray, ground: np.ndarray
             st[:, 6], st[:, 7] + dz * st[:, 0], st[:, 8] + dz * st[:, 1])
     total = np.stack([np.bincount(cell, weights=c, minlength=len(cells)) for c in cols], 1)
     out = np.full(size * size, np.nan)
-    out[cells] = planarity_from_cov(covariance_from_sums(counts[cells], total))
+    out[cells] = planarity_from_cov(covariance_from_sums(counts[cells], total), cfg.planarity_from)
     return out.reshape(size, size)
 
 
-def voxel_planarity(snap: VoxelSnapshot, min_points: int) -> np.ndarray:
+def voxel_planarity(snap: VoxelSnapshot, min_points: int, source: str = "sv") -> np.ndarray:
     """Per voxel: from its own points when it has ``min_points``; else from its 3x3x3 neighbourhood's
     pooled statistics (shifted to its centre); else NaN (unknown, not zero)."""
     out = np.full(len(snap), np.nan)
     own = snap.n >= min_points
-    out[own] = planarity_from_cov(covariance_from_sums(snap.n[own], snap.stats[own]))
+    out[own] = planarity_from_cov(covariance_from_sums(snap.n[own], snap.stats[own]), source)
     few = np.nonzero(~own)[0]
     if len(few) == 0:
         return out
@@ -155,7 +161,7 @@ def voxel_planarity(snap: VoxelSnapshot, min_points: int) -> np.ndarray:
         n[hit] += snap.n[j]
         stats[hit] += shift_sums(snap.stats[j], snap.n[j], d)
     enough = n >= min_points
-    out[few[enough]] = planarity_from_cov(covariance_from_sums(n[enough], stats[enough]))
+    out[few[enough]] = planarity_from_cov(covariance_from_sums(n[enough], stats[enough]), source)
     return out
 
 
@@ -232,7 +238,7 @@ def compute_features(snap: VoxelSnapshot, cfg: FeatureConfig, size: int,
         planarity = pillar_planarity(snap, pillar, ground, cfg).ravel()[np.maximum(pillar, 0)]
         planarity[pillar < 0] = np.nan
     elif cfg.planarity_cell == "voxel":
-        planarity = voxel_planarity(snap, cfg.planarity_points)
+        planarity = voxel_planarity(snap, cfg.planarity_points, cfg.planarity_from)
     else:
         raise ValueError(f"planarity_cell must be 'pillar' or 'voxel', got {cfg.planarity_cell!r}")
     return Features(origin, snap.voxel_m, ground, measured, top - ground, slope, planarity, pillar)

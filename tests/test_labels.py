@@ -10,11 +10,9 @@ from sim.world.route import RouteSpec, Segment
 from sim.world.world import World, WorldSpec
 from tests.conftest import SMALL_TERRAIN
 
-# Label mIoU beyond 10 m required by the issue: 0.60 on both biomes. The forest meets it; the hill does not
-# (0.526 measured on this drive: short grass reads as planar as trail in about 15 % of its cells, and the
-# lower sides of bushes and rocks beyond one cell of their >= 1 m top stay medium), so its bound here is a
-# regression guard, not the target. See the issue note.
-MIN_MIOU = {"forest": 0.60, "hill": 0.50}
+# Label mIoU beyond 10 m required by the issue: 0.60 on both biomes (measured on this drive: forest 0.739,
+# hill 0.662 with the singular-value planarity; 0.642 / 0.526 with the covariance eigenvalues).
+MIN_MIOU = {"forest": 0.60, "hill": 0.60}
 
 
 @pytest.fixture(scope="module", params=["forest", "hill"])

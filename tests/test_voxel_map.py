@@ -8,7 +8,14 @@ import pytest
 
 from alter.config import CostConfig, FeatureConfig, MapConfig
 from alter.cost import object_height_of_objects, voxel_cost
-from alter.features import compute_features, conv, estimate_ground, gaussian_kernel, symmetric_eigenvalues
+from alter.features import (
+    compute_features,
+    conv,
+    estimate_ground,
+    gaussian_kernel,
+    planarity_from_cov,
+    symmetric_eigenvalues,
+)
 from alter.voxel_map import VoxelMap, pack, unpack
 
 
@@ -114,3 +121,17 @@ def test_obstacle_flanks_take_its_height_but_grass_beside_it_does_not():
     assert out[4, 5] == out[4, 3] == 1.0 and out[4, 4] == np.float32(1.3)
     assert out[5, 4] == np.float32(0.2) and np.isnan(out[3, 4]) and out[4, 6] == np.float32(0.2)
     assert np.array_equal(object_height_of_objects(h, 0.25, CostConfig(inflate_m=0.0)), h, equal_nan=True)
+
+
+def test_planarity_reads_singular_values_or_their_squares():
+    # points with standard deviations 0.1, 0.05, 0.01 m along x, y, z (a grid, so the spreads are exact)
+    g = np.stack(np.meshgrid(*[np.array([-1.0, 1.0]) * s for s in (0.1, 0.05, 0.01)]), -1).reshape(-1, 3)
+    cov = (g.T @ g / len(g))[None]
+    assert planarity_from_cov(cov, "sv")[0] == pytest.approx(2 * (0.05 - 0.01) / 0.1)
+    assert planarity_from_cov(cov, "eig")[0] == pytest.approx(2 * (0.05**2 - 0.01**2) / 0.1**2)
+    line = np.diag([0.1**2, 0.01**2, 0.01**2])[None]  # points along one scan line: not a plane either way
+    assert planarity_from_cov(line, "sv")[0] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError, match="planarity_from"):
+        planarity_from_cov(cov, "svd")
+    with pytest.raises(ValueError, match="planarity_from"):
+        FeatureConfig(planarity_from="svd")
