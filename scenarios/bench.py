@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import platform
 import resource
+import sys
 import time
 from pathlib import Path
 from statistics import median
@@ -31,6 +32,11 @@ from sim.world.world import World, WorldSpec
 def peak_rss_mb() -> float:
     """Peak resident memory of this process (MiB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _say(text: str) -> None:
+    """A progress line on stderr (stdout carries only the JSON)."""
+    print(f"bench: {text}", file=sys.stderr, flush=True)
 
 
 def _timed(fn, repeats: int) -> tuple[float, object]:
@@ -126,11 +132,13 @@ def _label_timings(quick: bool) -> dict:
     from alter.registration import register
     from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
 
+    seconds = 8.0 if quick else 15.0
+    _say(f"labels: stage timings on a {seconds:g} s forest drive")
     world = World(WorldSpec(route=RouteSpec(segments=(Segment("forest", 300.0),)), texture_px=64))
     drive = Drive(world, DriveSpec(camera_hz=1.0))
     lab = NearToFarLabeler(lidar_extrinsic(drive.sim))
     insert, images, sweep = [], [], None
-    for m in drive.run(8.0 if quick else 15.0):
+    for m in drive.run(seconds):
         if isinstance(m, OdometrySample):
             lab.add_pose(to_pose(m))
         elif isinstance(m, LidarScan):
@@ -157,10 +165,11 @@ def _label_quality(quick: bool) -> dict:
     """Label mIoU beyond 10 m and ground coverage by range, near-to-far vs LiDAR-only, per biome."""
     from scenarios.label_figure import label_drive
 
-    out = {}
+    out, seconds = {}, 12.0 if quick else 30.0
     for biome in ("forest", "hill"):
+        _say(f"labels: label quality on a {seconds:g} s {biome} drive")
         world = World(WorldSpec(route=RouteSpec(segments=(Segment(biome, 500.0),)), texture_px=64, seed=3))
-        r = label_drive(world, 12.0 if quick else 30.0, keep=0)
+        r = label_drive(world, seconds, keep=0)
         out[biome] = {k: {"label_miou_vs_truth": round(r[k].miou(), 3),
                           "iou_low_medium_high": [round(x, 3) for x in r[k].iou()],
                           "label_coverage_by_range": {b: round(v, 3) for b, v in r[k].coverage().items()}}
@@ -174,6 +183,7 @@ def _long_drive_memory(quick: bool) -> dict:
     from scenarios.adapters import lidar_extrinsic, to_pose, to_sweep
 
     seconds = 60.0 if quick else 600.0
+    _say(f"labels: map memory over a {seconds:g} s LiDAR drive")
     route = RouteSpec(segments=(Segment("forest", seconds * 7), Segment("hill", seconds * 7)))
     world = World(WorldSpec(route=route, terrain=TerrainSpec(corridor_m=60.0), texture_px=32))
     drive = Drive(world, DriveSpec(camera=None, truth=False))

@@ -46,7 +46,7 @@ def test_ordering_holds(runs, what):
 
 
 @pytest.mark.xfail(strict=True, reason="at CI size (256x192, 8 m/s, 32 s of pretraining) ALTER on forest -> hill "
-                   "stays below LiDAR-only's interpolated mIoU-H (0.338 vs 0.447); strict: when it starts to hold, "
+                   "stays below LiDAR-only's interpolated mIoU-H (0.340 vs 0.536); strict: when it starts to hold, "
                    "move it to HOLDS")
 @pytest.mark.parametrize("what", DOES_NOT_HOLD_YET)
 def test_ordering_not_yet_reached(runs, what):
