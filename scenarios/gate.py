@@ -19,7 +19,7 @@ GATE_SCENARIOS = ("ci_forest_to_hill_dropout", "ci_hill_to_forest")
 BASELINE = Path(__file__).parent / "ci_baseline.json"
 TOLERANCE = {"miou": 0.03, "fraction": 0.15}
 """Largest accepted absolute change: mIoU figures (0..1) and fractions of frames (0..1)."""
-MIOU_KEYS = ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15")
+MIOU_KEYS = ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15", "miou_10_after_f15", "miou_h_after_f15")
 
 
 def figures(metrics: dict) -> dict[str, float | None]:
@@ -59,9 +59,13 @@ def orderings(runs: dict[str, dict]) -> dict[str, tuple[bool, str]]:
     """The behaviours the product exists to check, each with whether it holds and the numbers behind it."""
     out = {}
     for name, m in runs.items():
-        a, no_adapt, lidar = (m["methods"][k]["miou_h"] for k in ("alter", "alter_no_adapt", "lidar_only"))
-        out[f"{name}: ALTER above ALTER w/o adaptation (mIoU-H)"] = (a > no_adapt, f"{a:.3f} vs {no_adapt:.3f}")
-        out[f"{name}: ALTER above LiDAR-only (mIoU-H)"] = (a > lidar, f"{a:.3f} vs {lidar:.3f}")
+        for key, when in (("miou_h", ""), ("miou_h_after_f15", " after adaptation")):
+            a = m["methods"]["alter"][key]
+            for other, label in (("alter_no_adapt", "ALTER w/o adaptation"), ("lidar_only", "LiDAR-only")):
+                b = m["methods"][other][key]
+                out[f"{name}: ALTER above {label}{when} (mIoU-H)"] = (
+                    (a > b, f"{a:.3f} vs {b:.3f}") if a is not None and b is not None
+                    else (False, f"no evaluated frame for {key}"))
         for w in m.get("faults", {}).get("windows", []):
             if w["type"] != "camera_dropout":
                 continue

@@ -88,6 +88,9 @@ class MethodScore:
     mh: Confusion = field(default_factory=Confusion)
     m10_f15: Confusion = field(default_factory=Confusion)
     mh_f15: Confusion = field(default_factory=Confusion)
+    m10_after: Confusion = field(default_factory=Confusion)
+    """Frames 15 s or more after entering their segment: what a method does once it had time to adapt."""
+    mh_after: Confusion = field(default_factory=Confusion)
     by_range: list[Confusion] = field(default_factory=lambda: [Confusion() for _ in RANGE_BINS])
     frames: int = 0
     lidar_frames: int = 0
@@ -98,6 +101,7 @@ class MethodScore:
 
         return {"miou_10": r(self.m10.miou()), "miou_h": r(self.mh.miou()),
                 "miou_10_f15": r(self.m10_f15.miou()), "miou_h_f15": r(self.mh_f15.miou()),
+                "miou_10_after_f15": r(self.m10_after.miou()), "miou_h_after_f15": r(self.mh_after.miou()),
                 "iou_per_class": {k: r(v) for k, v in zip(("low", "medium", "high"), self.mh.iou(), strict=True)},
                 "iou_per_class_10": {k: r(v) for k, v in zip(("low", "medium", "high"), self.m10.iou(),
                                                               strict=True)},
@@ -149,9 +153,9 @@ class Scorer:
             s.m10.add(t_cls[m10], cls[m][m10])
             dense = classes(filled[m] if filled is not None and m in filled else fill_sparse(c))
             s.mh.add(t_cls[valid], dense[valid])
-            if in_f15:
-                s.m10_f15.add(t_cls[m10], cls[m][m10])
-                s.mh_f15.add(t_cls[valid], dense[valid])
+            c10, ch = (s.m10_f15, s.mh_f15) if in_f15 else (s.m10_after, s.mh_after)
+            c10.add(t_cls[m10], cls[m][m10])
+            ch.add(t_cls[valid], dense[valid])
             own = valid & (cls[m] != NONE)
             for (lo, hi), conf in zip(RANGE_BINS, s.by_range, strict=True):
                 sel = own & (rng >= lo) & (rng < hi)

@@ -32,13 +32,13 @@ def _fmt(x) -> str:
 
 
 def table_md(sc: Scenario, metrics: dict) -> str:
-    rows = ["| Method | mIoU-10 | mIoU-H | mIoU-10 F15 | mIoU-H F15 | LiDAR fallback | first head (s) |",
-            "|---|---|---|---|---|---|---|"]
+    rows = ["| Method | mIoU-10 | mIoU-H | mIoU-10 F15 | mIoU-H F15 | mIoU-H after F15 | LiDAR fallback "
+            "| first head (s) |", "|---|---|---|---|---|---|---|---|"]
     for m in sc.methods:
         r = metrics["methods"][m]
         rows.append(f"| {LABELS[m]} | {_fmt(r['miou_10'])} | {_fmt(r['miou_h'])} | {_fmt(r['miou_10_f15'])} | "
-                    f"{_fmt(r['miou_h_f15'])} | {_fmt(r['lidar_fallback_fraction'])} | "
-                    f"{_fmt(r.get('time_to_first_usable_head_s'))} |")
+                    f"{_fmt(r['miou_h_f15'])} | {_fmt(r.get('miou_h_after_f15'))} | "
+                    f"{_fmt(r['lidar_fallback_fraction'])} | {_fmt(r.get('time_to_first_usable_head_s'))} |")
     return "\n".join(rows)
 
 
@@ -100,7 +100,8 @@ Simulated {metrics['sim_s']:.1f} s in {metrics['wall_s']:.0f} s of wall time (re
 {table_md(sc, metrics)}
 
 \\* the near-to-far labels themselves (they use future data), scored on their own labelled pixels.
-F15: the first 15 s after entering each route segment. mIoU-10: beyond 10 m where every method predicts.
+F15: the first 15 s after entering each route segment; after F15: the rest of each segment, once a method
+had time to adapt. mIoU-10: beyond 10 m where every method predicts.
 
 mIoU by range (each method's own predicted pixels):
 

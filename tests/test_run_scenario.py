@@ -36,8 +36,8 @@ def test_tiny_scenario_writes_a_complete_report_and_repeats_exactly(tmp_path, ca
     assert metrics["realtime_factor"] > 0 and metrics["wall_s"] > 0
     for name in ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels"):
         m = metrics["methods"][name]
-        for key in ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15", "iou_per_class", "miou_by_range",
-                    "lidar_fallback_fraction"):
+        for key in ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15", "miou_h_after_f15", "iou_per_class",
+                    "miou_by_range", "lidar_fallback_fraction"):
             assert key in m, (name, key)
         assert 0.0 <= m["miou_h"] <= 1.0 and m["frames"] > 5
     assert metrics["methods"]["lidar_only"]["lidar_fallback_fraction"] == 1.0
