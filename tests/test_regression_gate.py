@@ -31,11 +31,16 @@ def test_the_comparison_catches_a_drop(runs):
     assert any("missing" in p for p in gate.compare(current, worse))
 
 
+# "after adaptation": frames 15 s or more into their route segment (the paper's F15 is the first 15 s)
 HOLDS = ["ci_forest_to_hill_dropout: ALTER above ALTER w/o adaptation (mIoU-H)",
+         "ci_forest_to_hill_dropout: ALTER above ALTER w/o adaptation after adaptation (mIoU-H)",
+         "ci_forest_to_hill_dropout: ALTER above LiDAR-only after adaptation (mIoU-H)",
          "ci_forest_to_hill_dropout: LiDAR fallback within 10 frames of the dropout",
          "ci_forest_to_hill_dropout: a visual head serves again within 15 s after",
          "ci_hill_to_forest: ALTER above ALTER w/o adaptation (mIoU-H)",
-         "ci_hill_to_forest: ALTER above LiDAR-only (mIoU-H)"]
+         "ci_hill_to_forest: ALTER above LiDAR-only (mIoU-H)",
+         "ci_hill_to_forest: ALTER above ALTER w/o adaptation after adaptation (mIoU-H)",
+         "ci_hill_to_forest: ALTER above LiDAR-only after adaptation (mIoU-H)"]
 DOES_NOT_HOLD_YET = ["ci_forest_to_hill_dropout: ALTER above LiDAR-only (mIoU-H)"]
 
 
@@ -46,8 +51,8 @@ def test_ordering_holds(runs, what):
 
 
 @pytest.mark.xfail(strict=True, reason="at CI size (256x192, 8 m/s, 32 s of pretraining) ALTER on forest -> hill "
-                   "stays below LiDAR-only's interpolated mIoU-H (0.340 vs 0.536); strict: when it starts to hold, "
-                   "move it to HOLDS")
+                   "stays below LiDAR-only's interpolated mIoU-H over the whole run (0.340 vs 0.536; after "
+                   "adaptation it is above, 0.529 vs 0.510); strict: when it starts to hold, move it to HOLDS")
 @pytest.mark.parametrize("what", DOES_NOT_HOLD_YET)
 def test_ordering_not_yet_reached(runs, what):
     ok, numbers = gate.orderings(runs)[what]
