@@ -237,10 +237,8 @@ def compute_features(snap: VoxelSnapshot, cfg: FeatureConfig, size: int,
     if cfg.planarity_cell == "pillar":
         planarity = pillar_planarity(snap, pillar, ground, cfg).ravel()[np.maximum(pillar, 0)]
         planarity[pillar < 0] = np.nan
-    elif cfg.planarity_cell == "voxel":
+    else:  # "voxel" (FeatureConfig admits no other)
         planarity = voxel_planarity(snap, cfg.planarity_points, cfg.planarity_from)
-    else:
-        raise ValueError(f"planarity_cell must be 'pillar' or 'voxel', got {cfg.planarity_cell!r}")
     return Features(origin, snap.voxel_m, ground, measured, top - ground, slope, planarity, pillar)
 
 
