@@ -2,13 +2,13 @@
 sent over a pipe in order and run there, so the caller drives on while sweeps are inserted and labels cast,
 on another core and without sharing Python's lock. The labeler sees the same calls in the same order as when
 called directly, so its labels are the same, bit for bit; only when the caller gets them changes
-(``AlterPipeline`` hands them on before the next image).
+(``AlterPipeline`` hands them on a set lag later).
 
-Measured on the 2-core machine this was built on (loop benchmark, forest_seq1), it does not pay there: the
-loop's real-time factor is 0.62 labelling in-process, 0.44 with this process (its labelling took 1.27 CPU s
-per simulated s against 0.72 in-process, with the thread pools of three busy threads on two cores) and
-0.62 with a worker thread (which shared the interpreter lock). So the scenario runner labels in-process;
-this worker is for a machine with cores to spare, where it has not been measured."""
+Measured on the 2-core machine this was built on (loop benchmark, forest_seq1, back-to-back runs), it pays
+there once the loop no longer waits for every image's labels (``AlterPipeline``'s label lag) and the thread
+pools leave the cores to the busy threads (one BLAS and one Open3D thread in this process, one torch thread
+for the loop's frames beside the training thread): real-time factor 0.605 and 0.599 against 0.565 labelling
+in-process, the same metrics. Before those two changes it was 0.44 against 0.62 in-process."""
 
 from __future__ import annotations
 

@@ -10,8 +10,9 @@ trained, always used).
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -114,12 +115,20 @@ def _training_worker() -> ThreadPoolExecutor:
     return _WORKERS[n]
 
 
-def _on_threads(n: int, fn: Callable, *args):
-    """``fn(*args)`` with torch on ``n`` threads, as the training thread runs it (same numbers either way)."""
+def inference_threads() -> int:
+    """Torch threads the caller's own work (encoding and decoding frames) keeps while a cycle trains beside it:
+    the ones the training thread leaves. On 2 cores, encoding on 2 threads next to the training thread took
+    ~150 ms a frame instead of ~40 ms on 1: each parallel region waited on the core the trainer held."""
+    return max(1, torch.get_num_threads() - training_threads())
+
+
+@contextlib.contextmanager
+def torch_threads(n: int) -> Iterator[None]:
+    """Torch on ``n`` threads inside the block (the same numbers either way, only the speed differs)."""
     before = torch.get_num_threads()
     torch.set_num_threads(n)
     try:
-        return fn(*args)
+        yield
     finally:
         torch.set_num_threads(before)
 
@@ -168,7 +177,8 @@ class AlterLearner:
             result = _training_worker().submit(self._train, *job)
         else:
             result = Future()
-            result.set_result(_on_threads(training_threads(), self._train, *job))
+            with torch_threads(training_threads()):
+                result.set_result(self._train(*job))
         self.pending.append((record.publish_at, head, result))
         self.cycles.append(record)
         return record
@@ -226,12 +236,14 @@ class AlterLearner:
     @torch.no_grad()
     def predict(self, image: CameraImage, now: float, lidar_view: Callable[[], np.ndarray]) -> Prediction:
         """Cost of the image's top part from the selected head, or ``lidar_view()`` on fallback."""
-        frame = self.cache.encode(image)
-        head = self._select(frame, now)
-        if head is None:
-            return Prediction(image.t, lidar_view(), LIDAR)
-        with autocast(self.config.train.precision, self.cache.device):
-            out = head.published.decoder.predict([f[None] for f in frame.feats])[0]
+        threads = inference_threads() if self.config.background_training else torch.get_num_threads()
+        with torch_threads(threads):
+            frame = self.cache.encode(image)
+            head = self._select(frame, now)
+            if head is None:
+                return Prediction(image.t, lidar_view(), LIDAR)
+            with autocast(self.config.train.precision, self.cache.device):
+                out = head.published.decoder.predict([f[None] for f in frame.feats])[0]
         w, h = image.size
         rows = int(round(h * self.cache.input.top_fraction))
         cost = self.cache.input.to_image(out.float().cpu().numpy(), rows, w)

@@ -2,9 +2,12 @@
 ablations, the Adaptive SVM), all handed the same frames. The LiDAR-only view of a frame is ray cast at
 most once, and only when some learner falls back to it.
 
-With a labeler in its own process (``LabelWorker``) a sweep's labels are handed to the learners only before
-the next image (or when asked for), stamped with the time they became ready: the learners see the same calls
-with the same times as with a direct labeler, so every prediction is the same."""
+With a labeler in its own process (``LabelWorker``) a sweep's labels are handed to the learners at the first
+image at least ``label_lag_s`` after that sweep (or when asked for), stamped with the time they became ready,
+so the drive never waits for the labeler unless it falls that far behind. The learners see the same labels
+with the same times as with a direct labeler, only later; as nothing a learner predicts with depends on a
+label before the head it trains is published (10 s later in ALTER), every prediction is the same while the
+lag stays under that delay."""
 
 from __future__ import annotations
 
@@ -32,8 +35,11 @@ class Learner(Protocol):
 class AlterPipeline:
     """Feed odometry, sweeps and images in time order; ``add_image`` returns every learner's prediction."""
 
-    def __init__(self, labeler: NearToFarLabeler | LabelWorker, learners: dict[str, Learner]) -> None:
-        self.labeler, self.learners = labeler, learners
+    def __init__(self, labeler: NearToFarLabeler | LabelWorker, learners: dict[str, Learner],
+                 label_lag_s: float = 1.0) -> None:
+        if not 0.0 <= label_lag_s < 10.0:
+            raise ValueError(f"label_lag_s must lie in [0, 10) s (under a head's publication delay), got {label_lag_s}")
+        self.labeler, self.learners, self.label_lag_s = labeler, learners, label_lag_s
         self.now = -np.inf
         self._last: dict[str, float] = {}
         self._due: deque[tuple[float, Ticket | list]] = deque()
@@ -63,9 +69,10 @@ class AlterPipeline:
         self._due.append((self.now, self.labeler.ready()))
         self._deliver()
 
-    def _deliver(self) -> None:
-        """Hand every label made ready so far to every learner, in order, with the time it became ready."""
-        while self._due:
+    def _deliver(self, until: float = np.inf) -> None:
+        """Hand every label made ready by ``until`` (s) to every learner, in order, with the time it became
+        ready."""
+        while self._due and self._due[0][0] <= until:
             now, ready = self._due.popleft()
             for image, label in (self.labeler.result(ready) if isinstance(ready, Ticket) else ready):
                 self.labels.append((image, label))
@@ -75,7 +82,7 @@ class AlterPipeline:
     def add_image(self, image: CameraImage) -> dict[str, Prediction]:
         """Queue the image for labelling and return each learner's prediction for it."""
         self._clock("camera", image.t)
-        self._deliver()
+        self._deliver(image.t - self.label_lag_s if isinstance(self.labeler, LabelWorker) else np.inf)
         self.labeler.add_image(image)
         view: list[np.ndarray] = []
 

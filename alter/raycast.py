@@ -15,6 +15,17 @@ CUBE_V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0,
 CUBE_T = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6],
                    [1, 2, 6], [1, 6, 5], [3, 0, 4], [3, 4, 7]], np.uint32)
 
+_THREADS = [2]
+"""Threads Open3D builds and casts with in this process (see ``set_cast_threads``)."""
+
+
+def set_cast_threads(n: int) -> None:
+    """Open3D threads for the label ray casts of this process: 2 by default; a label process beside the loop
+    on 2 cores takes 1, as the loop and the training thread keep the cores busy."""
+    if n < 1:
+        raise ValueError(f"cast threads must be >= 1, got {n}")
+    _THREADS[0] = int(n)
+
 
 @lru_cache(maxsize=4)
 def _camera_rays(K: tuple, width: int, rows: int) -> np.ndarray:
@@ -183,11 +194,11 @@ def cast_boxes(lo: np.ndarray, size: np.ndarray, K: np.ndarray, T_world_camera: 
     of the faces hit; ``hidden`` (B,3,2) faces are left out."""
     eye = T_world_camera[:3, 3]
     verts, tris, owner = facing_triangles(lo.astype(np.float64), size.astype(np.float64), eye, hidden)
-    scene = o3d.t.geometry.RaycastingScene(nthreads=2)
+    scene = o3d.t.geometry.RaycastingScene(nthreads=_THREADS[0])
     scene.add_triangles(o3d.core.Tensor(verts), o3d.core.Tensor(tris))
     d = _camera_rays(tuple(np.asarray(K, float).ravel()), width, rows) @ T_world_camera[:3, :3].T.astype(np.float32)
     o = np.broadcast_to(eye.astype(np.float32), d.shape)
-    out = scene.cast_rays(o3d.core.Tensor(np.concatenate([o, d], 1)), nthreads=2)
+    out = scene.cast_rays(o3d.core.Tensor(np.concatenate([o, d], 1)), nthreads=_THREADS[0])
     prim = out["primitive_ids"].numpy().astype(np.int64)
     hit = prim != o3d.t.geometry.RaycastingScene.INVALID_ID
     box = np.where(hit, owner[np.where(hit, prim, 0)], -1)

@@ -217,7 +217,7 @@ def bench_labels(quick: bool = False) -> dict:
 
 
 def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: str = "forest_seq1",
-              seconds: float | None = None, speed_mps: float | None = None) -> int:
+              seconds: float | None = None, speed_mps: float | None = None, label_process: bool = True) -> int:
     """Run a benchmark, print its JSON and optionally write it to ``json_path``."""
     if what == "loop":
         from scenarios.bench_loop import bench_loop
@@ -225,7 +225,8 @@ def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: 
         partial = None if json_path is None else json_path.with_name(json_path.stem + ".partial.json")
         if partial is not None:
             partial.parent.mkdir(parents=True, exist_ok=True)
-        figures = bench_loop(scenario, seconds, quick=quick, speed_mps=speed_mps, partial=partial)
+        figures = bench_loop(scenario, seconds, quick=quick, speed_mps=speed_mps, partial=partial,
+                             label_process=label_process)
         if partial is not None:
             partial.unlink(missing_ok=True)
     elif what == "learn":

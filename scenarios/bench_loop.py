@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -17,6 +18,7 @@ import torch
 
 import scenarios.runner as runner
 import sim.drive
+from alter.label_worker import LabelWorker
 from alter.labels import NearToFarLabeler
 from alter.learner import AlterLearner
 from alter.model.encoder import FrozenEncoder
@@ -39,7 +41,8 @@ STAGE_NOTES = {
     "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
     "lidar": "VLP-32C sweep ray cast with Open3D, motion, noise",
     "truth": "per-pixel truth ray cast (class, range, cost)",
-    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels",
+    "labelling": "sweep registration, voxel map, features, costs, near-to-far ray cast of labels (with a label "
+                 "process: sending it the sweeps and images, and waiting for its labels)",
     "training": "buffers, head selection, decoder training, usability check",
     "encoder": "frozen EfficientNet-Lite0 encoding of each frame (cached, shared by inference and training)",
     "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
@@ -53,6 +56,8 @@ def _targets() -> list[tuple[object, str, str]]:
     return [(Simulator, "step", "physics"), (Drive, "_control", "physics"), (Camera, "render", "render"),
             (Lidar, "scan", "lidar"), (sim.drive, "frame_truth", "truth"),
             (NearToFarLabeler, "add_sweep", "labelling"), (NearToFarLabeler, "ready", "labelling"),
+            (LabelWorker, "add_sweep", "labelling"), (LabelWorker, "add_image", "labelling"),
+            (LabelWorker, "result", "labelling"),
             (AlterLearner, "add_label", "training"), (AlterLearner, "predict", "inference"),
             (NearToFarLabeler, "lidar_only", "inference"), (FrameCache, "encode", "encoder"),
             (runner.RunScoring, "on_frame", "scoring"), (runner.RunScoring, "on_labels", "scoring"),
@@ -119,30 +124,41 @@ class MemoryTrace:
         return round(float(slope) * 60.0, 2)
 
 
-def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float) -> dict:
-    """CPU seconds per simulated second (all threads of the process; the loop's own thread) and the mean
-    number of cores busy: a loop that needs more core-seconds per simulated second than the machine has
-    cores cannot run in real time there, however its stages overlap."""
+def children_cpu_s() -> float:
+    """CPU seconds of this process's ended children (a label process counts once it is joined)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float, label_cpu_s: float = 0.0) -> dict:
+    """CPU seconds per simulated second (all threads of the process and of a label process; the loop's own
+    thread; the label process) and the mean number of cores busy: a loop that needs more core-seconds per
+    simulated second than the machine has cores cannot run in real time there, however its stages overlap."""
+    cpu_s += label_cpu_s
     return {"cpu_core_s_per_sim_s": round(cpu_s / max(sim_s, 1e-9), 3),
             "main_thread_cpu_s_per_sim_s": round(main_cpu_s / max(sim_s, 1e-9), 3),
+            "label_process_cpu_s_per_sim_s": round(label_cpu_s / max(sim_s, 1e-9), 3),
             "cores_busy": round(cpu_s / max(wall_s, 1e-9), 2),
             "realtime_factor_bound_by_cpu": round(sim_s * (os.cpu_count() or 1) / max(cpu_s, 1e-9), 3)}
 
 
 def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False,
-               speed_mps: float | None = None, partial: Path | None = None) -> dict:
+               speed_mps: float | None = None, partial: Path | None = None, label_process: bool = True) -> dict:
     """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests); ``partial`` receives
-    the memory trace as it grows (removed when the run completes)."""
+    the memory trace as it grows (removed when the run completes); ``label_process`` labels beside the loop
+    (the faster way on 2 cores) rather than in it."""
     sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
     trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock()
     with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
-        t0, cpu0, main0 = time.perf_counter(), time.process_time(), time.thread_time()
-        metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace)
+        t0, cpu0, main0, child0 = time.perf_counter(), time.process_time(), time.thread_time(), children_cpu_s()
+        metrics = runner.run_scenario(sc, Path(tmp) / "run", progress=not quick, observe=trace,
+                                      label_process=label_process)
         total_s = time.perf_counter() - t0
         cpu_s, main_cpu_s = time.process_time() - cpu0, time.thread_time() - main0
+        label_cpu_s = children_cpu_s() - child0
     setup_s = clock.seconds.pop("setup", 0.0)
     loop_s = sum(clock.seconds.values())
     shares = clock.shares(loop_s)
@@ -156,7 +172,8 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "realtime_factor": round(metrics["sim_s"] / loop_s, 3),
         "realtime_factor_with_setup": round(metrics["sim_s"] / (loop_s + setup_s), 3),
         "loop_wall_s": round(loop_s, 1), "setup_s": round(setup_s, 1), "run_wall_s": round(total_s, 1),
-        **cpu_figures(cpu_s, main_cpu_s, total_s, metrics["sim_s"]),
+        "label_process": label_process,
+        **cpu_figures(cpu_s, main_cpu_s, total_s, metrics["sim_s"], label_cpu_s),
         "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},

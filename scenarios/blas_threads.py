@@ -10,10 +10,10 @@ from __future__ import annotations
 
 from threadpoolctl import threadpool_limits
 
-_limits: list = []
-
 
 def single_threaded_blas() -> None:
-    """Limit every loaded BLAS to one thread for the rest of the process (idempotent)."""
-    if not _limits:
-        _limits.append(threadpool_limits(limits=1, user_api="blas"))
+    """Limit every BLAS loaded so far to one thread for the rest of the process. Call it again once the
+    heavy modules are imported: SciPy and OpenCV load OpenBLAS copies of their own, with a thread per core,
+    and NumPy's was back at two threads after they loaded (in the loop benchmark its server thread then spun
+    0.12 core-s per simulated second)."""
+    threadpool_limits(limits=1, user_api="blas")  # applied now; nothing restores it

@@ -39,7 +39,8 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
     print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
           flush=True)
-    metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet)
+    metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet,
+                           label_process=args.label_process)
     from scenarios.report import table_md
 
     print(table_md(sc, metrics))
@@ -164,7 +165,8 @@ def _bench(args: argparse.Namespace) -> int:
     from scenarios.bench import run_bench
 
     return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
-                     scenario=args.scenario, seconds=args.seconds, speed_mps=args.speed)
+                     scenario=args.scenario, seconds=args.seconds, speed_mps=args.speed,
+                     label_process=not args.in_process)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -188,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     r.add_argument("--out", default=None, help="run directory (default out/runs/NAME-seedN)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--label-process", action="store_true",
+                   help="label in a process beside the loop (same metrics; faster with 2 cores or more)")
     r.set_defaults(func=_run)
     ls = sub.add_parser("list", help="the scenario catalog, one line each")
     ls.set_defaults(func=_list)
@@ -230,6 +234,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--scenario", default="forest_seq1", help="loop: the scenario (catalog name or YAML path)")
     b.add_argument("--seconds", type=float, default=None,
                    help="loop: simulated seconds (longer than the scenario stretches its route)")
+    b.add_argument("--in-process", action="store_true",
+                   help="loop: label in the loop's own process (default: a label process beside it)")
     b.add_argument("--speed", type=float, default=None,
                    help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
     b.set_defaults(func=_bench)

@@ -12,6 +12,7 @@ from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
+from alter.raycast import set_cast_threads
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
 from scenarios.blas_threads import single_threaded_blas
 from sim.drive import Drive, DriveSpec
@@ -45,6 +46,12 @@ class DriveResult:
     """Simulated time of the last camera frame (s)."""
 
 
+def label_process_threads() -> None:
+    """Thread pools of a label process beside the loop: one BLAS thread, one Open3D thread."""
+    single_threaded_blas()
+    set_cast_threads(1)
+
+
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
               faults: FaultSchedule | None = None, keep: bool = True,
@@ -54,10 +61,11 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
     learners (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the
     result, so memory stays flat however long the drive (each frame's image and truth take ~4 MB at
     512x384). ``label_process`` labels in a process of its own, beside the drive (same results)."""
+    single_threaded_blas()  # again: the world, the drive and the learners have loaded more BLAS copies by now
     drive = Drive(world, spec)
     faults = faults if faults is not None else FaultSchedule()
     extrinsic = lidar_extrinsic(drive.sim)
-    labeler = (LabelWorker(extrinsic, init=single_threaded_blas) if label_process
+    labeler = (LabelWorker(extrinsic, init=label_process_threads) if label_process
                else NearToFarLabeler(extrinsic))
     pipe = AlterPipeline(labeler, learners)
     frames, labels = [], []

@@ -176,9 +176,10 @@ class RunScoring:
 
 
 def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress: bool = True,
-                 observe: Callable[[FrameRecord], None] | None = None) -> dict:
+                 observe: Callable[[FrameRecord], None] | None = None, label_process: bool = False) -> dict:
     """Run a validated scenario and write its run directory; returns the metrics. ``observe`` sees every
-    frame after it is scored (the loop benchmark samples memory there)."""
+    frame after it is scored (the loop benchmark samples memory there); ``label_process`` labels in a process
+    beside the loop (the same metrics, faster on 2 cores or more)."""
     from scenarios.report import write_report
 
     torch.manual_seed(sc.seed)
@@ -201,7 +202,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
             observe(f)
 
     result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc), keep=False,
-                       on_labels=scoring.on_labels)
+                       on_labels=scoring.on_labels, label_process=label_process)
     bar.close()
     sim_s = result.sim_s
     wall = time.perf_counter() - t_start

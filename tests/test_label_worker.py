@@ -1,6 +1,7 @@
 """Labelling in its own process changes when labels arrive, never what they are: one drive with the labeler
 in the loop's process and in a worker process gives the same labels, predictions and training, bit for bit;
-an error raised in the worker reaches the caller with its message; the worker reports its busy time."""
+an error raised in the worker reaches the caller with its message; the worker reports its busy time; its
+labels reach the learners a set lag after they are ready."""
 
 from __future__ import annotations
 
@@ -12,11 +13,13 @@ import torch
 
 from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.label_worker import LabelWorker
+from alter.labels import NearToFarLabeler
 from alter.learner import AlterLearner, LearnerConfig
 from alter.lidar_only import LidarOnly
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
+from alter.pipeline import AlterPipeline
 from scenarios.closed_loop import run_drive
 from sim.drive import DriveSpec
 from sim.sensors.camera import CameraSpec
@@ -103,3 +106,35 @@ def test_large_answers_never_block_a_caller_that_keeps_sending():
     assert not caller.is_alive(), "caller and label process blocked each other"
     worker.close()
     assert len(done) == 5 and all(lab.cost.shape == (192, 512) for lab in done)  # images up to t = 3.9 s
+
+
+def test_labels_from_the_worker_reach_the_learners_a_lag_later():
+    """With a label process, a label is handed on at the first image at least ``label_lag_s`` after the sweep
+    that made it ready (never sooner, so the loop need not wait), and ``wait`` hands on the rest."""
+    K = np.array([[400.0, 0, 256], [0, 400.0, 192], [0, 0, 1]])
+    cam = np.array([[0.0, 0, 1, 0], [-1, 0, 0, 0], [0, -1, 0, 1.5], [0, 0, 0, 1]])
+    rng = np.random.default_rng(0)
+    pipe = AlterPipeline(LabelWorker(np.eye(4)), {}, label_lag_s=2.0)
+    handed: list[tuple[float, float]] = []
+    try:
+        for k in range(1, 120):
+            t = 0.1 * k
+            pipe.add_pose(PoseStamped(t, np.eye(4)))
+            pts = rng.uniform([-30, -30, -1], [30, 30, 2], (5_000, 3)).astype(np.float32)
+            pipe.add_sweep(LidarSweep(t - 0.1, t, pts, np.linspace(0, 0.1, 5_000, dtype=np.float32)))
+            if k % 7 == 0:
+                pipe.add_image(CameraImage(t, np.zeros((384, 512, 3), np.uint8), K, cam))
+                handed += [(t, image.t) for image, _ in pipe.take_labels()]
+        pipe.wait()
+        left = [image.t for image, _ in pipe.take_labels()]
+    finally:
+        pipe.close()
+    # an image's label is ready at the first sweep 5 s after it, and handed on 2 s after that at the earliest
+    assert handed and all(at >= shot + 5.0 + 2.0 - 1e-6 for at, shot in handed), handed
+    assert min(at - shot for at, shot in handed) < 5.0 + 2.0 + 0.75  # ... at the first image after that
+    assert len(handed) + len(left) == len([k for k in range(7, 120, 7) if 0.1 * k + 5.0 <= 11.9 + 1e-9])
+
+
+def test_a_lag_past_a_heads_publication_delay_is_refused():
+    with pytest.raises(ValueError, match="label_lag_s must lie in"):
+        AlterPipeline(NearToFarLabeler(np.eye(4)), {}, label_lag_s=12.0)
