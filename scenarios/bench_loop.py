@@ -130,6 +130,11 @@ def children_cpu_s() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def children_peak_rss_mb() -> float:
+    """Peak resident memory (MiB) of the largest ended child: the label process's (it holds the voxel map)."""
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+
+
 def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float, label_cpu_s: float = 0.0) -> dict:
     """CPU seconds per simulated second (all threads of the process and of a label process; the loop's own
     thread; the label process) and the mean number of cores busy: a loop that needs more core-seconds per
@@ -181,5 +186,6 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
         "peak_rss_mb": round(peak_rss_mb()),
+        "label_process_peak_rss_mb": round(children_peak_rss_mb()) if label_process else None,
         **trace.figures(),
     }

@@ -130,4 +130,5 @@ def test_bench_loop_prints_every_stage(tmp_path):
     assert figures["realtime_factor"] > 0 and figures["peak_rss_mb"] > 0
     assert figures["limiting_stage"] in STAGES
     assert figures["label_process"] is True and figures["label_process_cpu_s_per_sim_s"] > 0
+    assert figures["label_process_peak_rss_mb"] > 0
     assert not (tmp_path / "loop.partial.json").exists(), "the partial trace is removed once the run completes"
