@@ -5,6 +5,7 @@ the MuJoCo model, the renderer) is timed on its own and left out of the real-tim
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -87,27 +88,39 @@ def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = No
     return validate_scenario(raw, f"{name} with --seconds {seconds} --speed {speed_mps}")
 
 
-def current_rss_mb() -> float:
-    """Resident memory of this process now (MiB); the peak where /proc is missing."""
+def current_rss_mb(pid: str = "self") -> float:
+    """Resident memory of a process now (MiB; this one by default); the peak where /proc is missing."""
     try:
-        pages = int(Path("/proc/self/statm").read_text().split()[1])
+        pages = int(Path(f"/proc/{pid}/statm").read_text().split()[1])
         return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
     except (OSError, ValueError, IndexError):
-        return peak_rss_mb()
+        return peak_rss_mb() if pid == "self" else 0.0
+
+
+def children_rss_mb() -> float:
+    """Resident memory (MiB) of this process's running children now: the label process (Linux; 0 elsewhere)."""
+    pids = set()
+    for children in Path("/proc/self/task").glob("*/children"):
+        with contextlib.suppress(OSError):
+            pids.update(children.read_text().split())
+    return sum(current_rss_mb(p) for p in pids)
 
 
 class MemoryTrace:
-    """Process memory (MiB) against simulated time, sampled every ``every_s`` seconds of the drive; with
-    ``partial``, the trace so far is rewritten there at every sample, so a long soak that is stopped early
-    still leaves its memory curve."""
+    """Memory (MiB) of this process and its children (a label process) against simulated time, sampled every
+    ``every_s`` seconds of the drive; with ``partial``, the trace so far is rewritten there at every sample, so
+    a long soak that is stopped early still leaves its memory curve."""
 
     def __init__(self, every_s: float = 5.0, partial: Path | None = None) -> None:
         self.every_s, self.t, self.mb, self.partial = every_s, [], [], partial
+        self.children_peak_mb = 0.0
 
     def __call__(self, f: FrameRecord) -> None:
         if not self.t or f.image.t >= self.t[-1] + self.every_s:
+            children = children_rss_mb()
+            self.children_peak_mb = max(self.children_peak_mb, children)
             self.t.append(round(f.image.t, 1))
-            self.mb.append(round(current_rss_mb(), 1))
+            self.mb.append(round(current_rss_mb() + children, 1))
             if self.partial is not None:
                 self.partial.write_text(json.dumps(self.figures()) + "\n")
 
@@ -128,11 +141,6 @@ def children_cpu_s() -> float:
     """CPU seconds of this process's ended children (a label process counts once it is joined)."""
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
-
-
-def children_peak_rss_mb() -> float:
-    """Peak resident memory (MiB) of the largest ended child: the label process's (it holds the voxel map)."""
-    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 
 
 def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float, label_cpu_s: float = 0.0) -> dict:
@@ -186,6 +194,6 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_notes": STAGE_NOTES,
         "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
         "peak_rss_mb": round(peak_rss_mb()),
-        "label_process_peak_rss_mb": round(children_peak_rss_mb()) if label_process else None,
+        "label_process_rss_mb_max": round(trace.children_peak_mb) if label_process else None,
         **trace.figures(),
     }

@@ -8,11 +8,12 @@ import math
 import subprocess
 import sys
 import threading
+import time
 from types import SimpleNamespace
 
 import pytest
 
-from scenarios.bench_loop import STAGES, MemoryTrace, loop_scenario
+from scenarios.bench_loop import STAGES, MemoryTrace, children_rss_mb, loop_scenario
 from scenarios.schema import ScenarioError
 from scenarios.stage_clock import StageClock
 
@@ -130,5 +131,20 @@ def test_bench_loop_prints_every_stage(tmp_path):
     assert figures["realtime_factor"] > 0 and figures["peak_rss_mb"] > 0
     assert figures["limiting_stage"] in STAGES
     assert figures["label_process"] is True and figures["label_process_cpu_s_per_sim_s"] > 0
-    assert figures["label_process_peak_rss_mb"] > 0
+    assert figures["label_process_rss_mb_max"] > 0
     assert not (tmp_path / "loop.partial.json").exists(), "the partial trace is removed once the run completes"
+
+
+def test_a_childs_memory_is_counted_while_it_runs():
+    """The label process's memory enters the bench's trace: a child holding 64 MiB adds at least that much."""
+    before = children_rss_mb()  # other children of the test process (multiprocessing's resource tracker)
+    child = subprocess.Popen([sys.executable, "-c", "import sys; x = b'x' * (64 * 2**20); sys.stdin.read()"],
+                             stdin=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 30
+        while children_rss_mb() < before + 64 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert children_rss_mb() >= before + 64
+    finally:
+        child.communicate(b"")
+    assert children_rss_mb() < before + 8
