@@ -21,7 +21,8 @@ _THREADS = [2]
 
 def set_cast_threads(n: int) -> None:
     """Open3D threads for the label ray casts of this process: 2 by default; a label process beside the loop
-    on 2 cores takes 1, as the loop and the training thread keep the cores busy."""
+    on 2 cores takes 1, as the loop and the training thread keep the cores busy (with 2 the loop benchmark
+    was no faster: real-time factor 0.585 against 0.596 with 1, back to back)."""
     if n < 1:
         raise ValueError(f"cast threads must be >= 1, got {n}")
     _THREADS[0] = int(n)
