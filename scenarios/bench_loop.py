@@ -113,27 +113,39 @@ class MemoryTrace:
 
     def __init__(self, every_s: float = 5.0, partial: Path | None = None) -> None:
         self.every_s, self.t, self.mb, self.partial = every_s, [], [], partial
-        self.children_peak_mb = 0.0
+        self.children_mb: list[float] = []
+        """The children's share of each sample (the label process), to tell whose memory grows."""
+
+    @property
+    def children_peak_mb(self) -> float:
+        return max(self.children_mb, default=0.0)
 
     def __call__(self, f: FrameRecord) -> None:
         if not self.t or f.image.t >= self.t[-1] + self.every_s:
             children = children_rss_mb()
-            self.children_peak_mb = max(self.children_peak_mb, children)
             self.t.append(round(f.image.t, 1))
+            self.children_mb.append(round(children, 1))
             self.mb.append(round(current_rss_mb() + children, 1))
             if self.partial is not None:
                 self.partial.write_text(json.dumps(self.figures()) + "\n")
 
     def figures(self) -> dict:
+        """Both processes together, and the growth of each (MiB per minute over the trace's second half)."""
+        main = [m - c for m, c in zip(self.mb, self.children_mb, strict=True)]
         return {"rss_growth_mb_per_min": self.growth_mb_per_min(),
-                "rss_mb_over_time": [{"t_s": t, "rss_mb": m} for t, m in zip(self.t, self.mb, strict=True)]}
+                "rss_growth_mb_per_min_loop_process": self.growth_mb_per_min(main),
+                "rss_growth_mb_per_min_label_process": self.growth_mb_per_min(self.children_mb),
+                "rss_mb_over_time": [{"t_s": t, "rss_mb": m, "label_process_rss_mb": c}
+                                     for t, m, c in zip(self.t, self.mb, self.children_mb, strict=True)]}
 
-    def growth_mb_per_min(self) -> float | None:
-        """Slope of a line fitted to the second half of the trace (after the caches and buffers fill)."""
+    def growth_mb_per_min(self, mb: list[float] | None = None) -> float | None:
+        """Slope of a line fitted to the second half of the trace (after the caches and buffers fill); of
+        ``mb`` (one value per sample) instead of the total where given."""
+        mb = self.mb if mb is None else mb
         half = len(self.t) // 2
         if len(self.t) - half < 3:
             return None
-        slope = np.polyfit(np.array(self.t[half:]), np.array(self.mb[half:]), 1)[0]
+        slope = np.polyfit(np.array(self.t[half:]), np.array(mb[half:]), 1)[0]
         return round(float(slope) * 60.0, 2)
 
 

@@ -101,8 +101,13 @@ def test_memory_trend_is_fitted_on_the_second_half():
     for i in range(40):
         rss = 500.0 if i < 20 else 500.0 + 0.5 * (i - 20)  # flat while filling... then +0.5 MiB/s
         trace.t.append(float(i))
-        trace.mb.append(rss)
+        trace.mb.append(rss + 200.0)
+        trace.children_mb.append(200.0)  # a flat label process beside it
     assert trace.growth_mb_per_min() == pytest.approx(30.0)
+    figures = trace.figures()
+    assert figures["rss_growth_mb_per_min_loop_process"] == pytest.approx(30.0)
+    assert figures["rss_growth_mb_per_min_label_process"] == pytest.approx(0.0, abs=1e-9)
+    assert trace.children_peak_mb == 200.0
     flat = MemoryTrace(every_s=1.0)
     for i in range(10):
         flat(SimpleNamespace(image=SimpleNamespace(t=i * 0.5)))
