@@ -90,11 +90,12 @@ class ViewWedge:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """(N,) bool for points (N,2) in metres."""
-        rel = xy - self.eye
-        ahead = rel @ self.forward
-        ok = (np.einsum("ij,ij->i", rel, rel) <= (self.reach_m + self.margin_m) ** 2) & (ahead >= -self.margin_m)
+        dx, dy = xy[:, 0] - self.eye[0], xy[:, 1] - self.eye[1]  # columns: no (N,2) temporaries
+        fx, fy = self.forward
+        ahead = dx * fx + dy * fy
+        ok = (dx * dx + dy * dy <= (self.reach_m + self.margin_m) ** 2) & (ahead >= -self.margin_m)
         if self.half_angle_rad < np.pi / 2:
-            side = np.abs(rel @ np.array([-self.forward[1], self.forward[0]]))
+            side = np.abs(dy * fx - dx * fy)
             ok &= side <= ahead * np.tan(self.half_angle_rad) + self.margin_m / np.cos(self.half_angle_rad)
         return ok
 
@@ -143,10 +144,24 @@ class VoxelMap:
         c = np.mod(idx, m)
         return (c[:, 0] * self.nxy + c[:, 1]) * self.nz + c[:, 2]
 
+    def _half(self) -> np.ndarray:
+        return np.array([self.nxy // 2, self.nxy // 2, self.nz // 2])
+
     def _inside(self, idx: np.ndarray) -> np.ndarray:
-        half = np.array([self.nxy // 2, self.nxy // 2, self.nz // 2])
+        half = self._half()
         rel = (idx - (self.centre_idx - half)).view(np.uint64)  # negative offsets wrap to huge: outside
         return (rel[:, 0] < 2 * half[0]) & (rel[:, 1] < 2 * half[1]) & (rel[:, 2] < 2 * half[2])
+
+    def _inside_keys(self, keys: np.ndarray) -> np.ndarray:
+        """``_inside`` straight from packed keys, one axis at a time (no (N,3) index array: the snapshot and
+        the eviction test every voxel of the pool)."""
+        half = self._half()
+        lo = self.centre_idx - half + _OFF
+        mask = (1 << _BITS) - 1
+        ok = ((keys >> (2 * _BITS)) - lo[0]).view(np.uint64) < 2 * half[0]
+        ok &= (((keys >> _BITS) & mask) - lo[1]).view(np.uint64) < 2 * half[1]
+        ok &= ((keys & mask) - lo[2]).view(np.uint64) < 2 * half[2]
+        return ok
 
     def _take(self, count: int) -> np.ndarray:
         while sum(len(f) for f in self.free) < count:
@@ -211,7 +226,7 @@ class VoxelMap:
     def evict(self) -> None:
         """Free the slots of voxels now outside the window (they can never be queried again)."""
         used = np.nonzero(self.key >= 0)[0]
-        out = used[~self._inside(unpack(self.key[used]))]
+        out = used[~self._inside_keys(self.key[used])]
         if len(out):
             cells = self._cells(unpack(self.key[out]))
             mine = self.index[cells] == out
@@ -222,12 +237,17 @@ class VoxelMap:
         """Copies of every voxel inside the window with at least ``min_points`` points; with ``view``, only
         those a camera there can see or have occlude."""
         used = np.nonzero((self.key >= 0) & (self.n >= min_points))[0]
-        idx = unpack(self.key[used])
-        inside = self._inside(idx)
+        keys = self.key[used]
+        inside = self._inside_keys(keys)
+        keep, keys = used[inside], keys[inside]
         if view is not None:
-            inside &= view.contains((idx[:, :2] + 0.5) * self.res)
-        keep = used[inside]
-        idx = idx[inside]
+            mask = (1 << _BITS) - 1
+            xy = np.empty((len(keys), 2))
+            xy[:, 0] = ((keys >> (2 * _BITS)) - _OFF + 0.5) * self.res
+            xy[:, 1] = (((keys >> _BITS) & mask) - _OFF + 0.5) * self.res
+            seen = view.contains(xy)
+            keep, keys = keep[seen], keys[seen]
+        idx = unpack(keys)
         return VoxelSnapshot(idx, self.n[keep].copy(), self.stats[keep].copy(),
                              self.zmin[keep].copy(), self.zmax[keep].copy(), self.t_last[keep].copy(),
                              self.res, self.centre_idx.copy())
