@@ -12,9 +12,9 @@ from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
-from alter.raycast import set_cast_threads
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
 from scenarios.blas_threads import single_threaded_blas
+from scenarios.label_process import label_process_threads
 from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
 from sim.sensors.lidar import LidarScan
@@ -44,12 +44,6 @@ class DriveResult:
     pipeline: AlterPipeline
     sim_s: float
     """Simulated time of the last camera frame (s)."""
-
-
-def label_process_threads() -> None:
-    """Thread pools of a label process beside the loop: one BLAS thread, one Open3D thread."""
-    single_threaded_blas()
-    set_cast_threads(1)
 
 
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),

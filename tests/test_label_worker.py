@@ -5,7 +5,9 @@ labels reach the learners a set lag after they are ready."""
 
 from __future__ import annotations
 
+import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +23,7 @@ from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from alter.pipeline import AlterPipeline
 from scenarios.closed_loop import run_drive
+from scenarios.label_process import label_process_threads
 from sim.drive import DriveSpec
 from sim.sensors.camera import CameraSpec
 
@@ -78,6 +81,19 @@ def test_the_worker_labels_and_reports_its_time():
     assert all(worker.result(t) == [] for t in tickets)  # no images: nothing to label
     worker.close()
     assert worker.stats["busy_s"] > 0 and worker.stats["cpu_s"] > 0
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_the_label_process_loads_neither_torch_nor_mujoco():
+    """It imports what its start-up function's module imports: from the closed loop's module that was torch
+    and MuJoCo as well, twice the memory it needs."""
+    worker = LabelWorker(np.eye(4), init=label_process_threads)
+    for k in range(3):
+        worker.add_pose(PoseStamped(0.1 * k, np.eye(4)))
+    assert worker.result(worker.add_sweep(_sweep(0.2))) == []  # it is past its start-up
+    maps = Path(f"/proc/{worker.pid}/maps").read_text()
+    worker.close()
+    assert "libtorch" not in maps and "mujoco" not in maps
 
 
 def test_large_answers_never_block_a_caller_that_keeps_sending():
