@@ -45,6 +45,9 @@ def patch_classes(cost: np.ndarray, patch: int, min_labelled: float) -> np.ndarr
 class AdaptiveSvm:
     """The learner interface of ``AlterPipeline``: ``add_label`` and ``predict``."""
 
+    publication_delay_s = 0.0
+    """It refits as labels come, and predicts with the fit at once."""
+
     def __init__(self, config: SvmConfig = SvmConfig()) -> None:
         self.config = config
         self.scaler = StandardScaler()

@@ -151,6 +151,12 @@ class AlterLearner:
         self.pending: list[tuple[float, Head, Future[Published]]] = []
         self.cycles: list[CycleRecord] = []
 
+    @property
+    def publication_delay_s(self) -> float:
+        """Simulated seconds after a label is ready before anything learnt from it can change a prediction:
+        the head it trains serves only then (never, without adaptation)."""
+        return self.config.publish_latency_s if self.config.adapt else float("inf")
+
     # --- learning -------------------------------------------------------------------------------------
 
     def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> CycleRecord | None:

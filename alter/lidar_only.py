@@ -12,6 +12,9 @@ from alter.learner import LIDAR, Prediction
 class LidarOnly:
     """The learner interface of ``AlterPipeline`` around the pipeline's LiDAR-only view."""
 
+    publication_delay_s = float("inf")
+    """Labels never change what it predicts."""
+
     def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> None:
         return None
 

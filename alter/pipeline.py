@@ -6,8 +6,11 @@ With a labeler in its own process (``LabelWorker``) a sweep's labels are handed 
 image at least ``label_lag_s`` after that sweep (or when asked for), stamped with the time they became ready,
 so the drive never waits for the labeler unless it falls that far behind. The learners see the same labels
 with the same times as with a direct labeler, only later; as nothing a learner predicts with depends on a
-label before the head it trains is published (10 s later in ALTER), every prediction is the same while the
-lag stays under that delay."""
+label before its ``publication_delay_s`` (ALTER: the head it trains serves 10 s later), every prediction is
+the same while the lag stays under the shortest such delay. By default the lag is 3 s, or half the shortest
+delay where that is less: 0 with the Adaptive SVM, which predicts with each label at once (the loop then
+waits at every image for the labels of the sweeps before it). Measured on 2 cores (loop benchmark, ALTER
+alone, back to back): real-time factor 0.995 / 1.017 / 1.045 with a lag of 1 / 2 / 3 s, the same metrics."""
 
 from __future__ import annotations
 
@@ -23,11 +26,17 @@ from alter.learner import Prediction
 
 Message = PoseStamped | LidarSweep | CameraImage
 
+DEFAULT_LAG_S = 3.0
+"""How long labels from a label process may wait before they are handed on (s), where the learners allow."""
+
 
 class Learner(Protocol):
     """What the pipeline needs of a learning method."""
 
     def add_label(self, image: CameraImage, cost: np.ndarray, now: float) -> object: ...
+
+    # Optional: ``publication_delay_s``, simulated seconds after a label is ready before it can change a
+    # prediction (0, at once, where a learner does not say).
 
     def predict(self, image: CameraImage, now: float, lidar_view) -> Prediction: ...
 
@@ -36,9 +45,13 @@ class AlterPipeline:
     """Feed odometry, sweeps and images in time order; ``add_image`` returns every learner's prediction."""
 
     def __init__(self, labeler: NearToFarLabeler | LabelWorker, learners: dict[str, Learner],
-                 label_lag_s: float = 1.0) -> None:
-        if not 0.0 <= label_lag_s < 10.0:
-            raise ValueError(f"label_lag_s must lie in [0, 10) s (under a head's publication delay), got {label_lag_s}")
+                 label_lag_s: float | None = None) -> None:
+        limit = min((float(getattr(m, "publication_delay_s", 0.0)) for m in learners.values()), default=np.inf)
+        if label_lag_s is None:
+            label_lag_s = min(DEFAULT_LAG_S, limit / 2)
+        if not (label_lag_s == 0.0 or 0.0 < label_lag_s < limit):
+            raise ValueError(f"label_lag_s must be 0 or lie in (0, {limit:g}) s (under the learners' shortest "
+                             f"publication delay), got {label_lag_s}")
         self.labeler, self.learners, self.label_lag_s = labeler, learners, label_lag_s
         self.now = -np.inf
         self._last: dict[str, float] = {}

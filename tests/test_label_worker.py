@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import torch
 
+from alter.adaptive_svm import AdaptiveSvm
 from alter.frames import CameraImage, LidarSweep, PoseStamped
 from alter.label_worker import LabelWorker
 from alter.labels import NearToFarLabeler
@@ -151,6 +152,19 @@ def test_labels_from_the_worker_reach_the_learners_a_lag_later():
     assert len(handed) + len(left) == len([k for k in range(7, 120, 7) if 0.1 * k + 5.0 <= 11.9 + 1e-9])
 
 
-def test_a_lag_past_a_heads_publication_delay_is_refused():
-    with pytest.raises(ValueError, match="label_lag_s must lie in"):
-        AlterPipeline(NearToFarLabeler(np.eye(4)), {}, label_lag_s=12.0)
+def test_the_lag_stays_under_the_learners_publication_delay():
+    """3 s by default, half the shortest publication delay where that is less (0 for the Adaptive SVM, which
+    predicts with each label at once); a lag a learner would notice is refused."""
+    cache = FrameCache(FrozenEncoder(), ModelInput(128, 128))
+    alter = AlterLearner(cache)  # its heads serve 10 s after their buffer is ready
+    quick = AlterLearner(cache, LearnerConfig(publish_latency_s=2.0))
+    frozen = AlterLearner(cache, LearnerConfig(adapt=False))
+    labeler = NearToFarLabeler(np.eye(4))
+    assert AlterPipeline(labeler, {"alter": alter, "lidar_only": LidarOnly()}).label_lag_s == 3.0
+    assert AlterPipeline(labeler, {"alter": alter, "quick": quick}).label_lag_s == 1.0
+    assert AlterPipeline(labeler, {"alter": alter, "svm": AdaptiveSvm()}).label_lag_s == 0.0
+    assert AlterPipeline(labeler, {"frozen": frozen}, label_lag_s=30.0).label_lag_s == 30.0
+    with pytest.raises(ValueError, match="under the learners' shortest publication delay"):
+        AlterPipeline(labeler, {"alter": alter}, label_lag_s=12.0)
+    with pytest.raises(ValueError, match="label_lag_s must be 0"):
+        AlterPipeline(labeler, {"svm": AdaptiveSvm()}, label_lag_s=0.5)
