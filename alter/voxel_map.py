@@ -29,9 +29,13 @@ KEY_STRIDE = (1 << (2 * _BITS), 1 << _BITS, 1)
 """How much a key grows for a step of +1 voxel along x, y and z."""
 
 
+def key_axis(keys: np.ndarray, axis: int) -> np.ndarray:
+    """(N,) int64 voxel index along one axis (0 x, 1 y, 2 z) of packed keys."""
+    return ((keys >> ((2 - axis) * _BITS)) & ((1 << _BITS) - 1)) - _OFF
+
+
 def unpack(keys: np.ndarray) -> np.ndarray:
-    mask = (1 << _BITS) - 1
-    return np.stack([(keys >> (2 * _BITS)) & mask, (keys >> _BITS) & mask, keys & mask], 1) - _OFF
+    return np.stack([key_axis(keys, a) for a in range(3)], 1)
 
 
 @dataclass
@@ -156,11 +160,10 @@ class VoxelMap:
         """``_inside`` straight from packed keys, one axis at a time (no (N,3) index array: the snapshot and
         the eviction test every voxel of the pool)."""
         half = self._half()
-        lo = self.centre_idx - half + _OFF
-        mask = (1 << _BITS) - 1
-        ok = ((keys >> (2 * _BITS)) - lo[0]).view(np.uint64) < 2 * half[0]
-        ok &= (((keys >> _BITS) & mask) - lo[1]).view(np.uint64) < 2 * half[1]
-        ok &= ((keys & mask) - lo[2]).view(np.uint64) < 2 * half[2]
+        lo = self.centre_idx - half
+        ok = (key_axis(keys, 0) - lo[0]).view(np.uint64) < 2 * half[0]  # negative wraps to huge: outside
+        for a in (1, 2):
+            ok &= (key_axis(keys, a) - lo[a]).view(np.uint64) < 2 * half[a]
         return ok
 
     def _take(self, count: int) -> np.ndarray:
@@ -241,10 +244,9 @@ class VoxelMap:
         inside = self._inside_keys(keys)
         keep, keys = used[inside], keys[inside]
         if view is not None:
-            mask = (1 << _BITS) - 1
             xy = np.empty((len(keys), 2))
-            xy[:, 0] = ((keys >> (2 * _BITS)) - _OFF + 0.5) * self.res
-            xy[:, 1] = (((keys >> _BITS) & mask) - _OFF + 0.5) * self.res
+            xy[:, 0] = (key_axis(keys, 0) + 0.5) * self.res
+            xy[:, 1] = (key_axis(keys, 1) + 0.5) * self.res
             seen = view.contains(xy)
             keep, keys = keep[seen], keys[seen]
         idx = unpack(keys)
