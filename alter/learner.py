@@ -47,6 +47,9 @@ class LearnerConfig:
     usable_window_s: float = 20.0
     adapt: bool = True
     model_selection: bool = True
+    lidar_fallback: bool = True
+    """False (an ablation): once a head is published, the nearest head serves every frame, however far the
+    camera's embeddings lie from it and whether or not it is usable; LiDAR serves only before the first head."""
     min_labelled_fraction: float = 0.01
     """Labels covering less of the image than this carry no lesson (a LiDAR dropout): not buffered."""
     min_image_std: float = 1.0
@@ -124,7 +127,9 @@ def inference_threads() -> int:
 
 @contextlib.contextmanager
 def torch_threads(n: int) -> Iterator[None]:
-    """Torch on ``n`` threads inside the block (the same numbers either way, only the speed differs)."""
+    """Torch on ``n`` threads inside the block. The numbers may differ in the last digits with ``n`` (fp32 sums
+    split across threads on some kernels, seen on AVX2), so a learner computes each kind of work on the same
+    count whether it trains in the foreground or the background."""
     before = torch.get_num_threads()
     torch.set_num_threads(n)
     try:
@@ -165,7 +170,8 @@ class AlterLearner:
             return None
         if not shows_anything(self.cache.input.crop(image.image), self.config.min_image_std):
             return None
-        frame = self.cache.labelled(image, cost)
+        with torch_threads(inference_threads()):
+            frame = self.cache.labelled(image, cost)
         self.recent.append(frame)
         while self.recent and self.recent[0].t < frame.t - self.config.usable_window_s:
             self.recent.popleft()
@@ -224,7 +230,9 @@ class AlterLearner:
 
     def select(self, image: CameraImage, now: float) -> Head | None:
         """The head that serves this frame (None: LiDAR), updating the window of recent embeddings."""
-        return self._select(self.cache.encode(image), now)
+        with torch_threads(inference_threads()):
+            frame = self.cache.encode(image)
+        return self._select(frame, now)
 
     def _select(self, frame: EncodedFrame, now: float) -> Head | None:
         self._publish_due(now)
@@ -232,8 +240,8 @@ class AlterLearner:
         if not self.config.model_selection:
             head = self.ensemble.heads[0] if self.ensemble.heads else None
             return head if head is not None and head.published is not None else None
-        head = self.ensemble.for_inference(torch.stack(list(self.window)), now)
-        if head is not None and self.config.camera_guard:
+        head = self.ensemble.for_inference(torch.stack(list(self.window)), now, self.config.lidar_fallback)
+        if head is not None and self.config.camera_guard and self.config.lidar_fallback:
             newest = cosine_distance(frame.embedding.cpu()[None], head.published.bank)
             if newest >= self.ensemble.config.cd_lidar:
                 return None
@@ -241,9 +249,10 @@ class AlterLearner:
 
     @torch.no_grad()
     def predict(self, image: CameraImage, now: float, lidar_view: Callable[[], np.ndarray]) -> Prediction:
-        """Cost of the image's top part from the selected head, or ``lidar_view()`` on fallback."""
-        threads = inference_threads() if self.config.background_training else torch.get_num_threads()
-        with torch_threads(threads):
+        """Cost of the image's top part from the selected head, or ``lidar_view()`` on fallback. Encoded and
+        decoded on ``inference_threads()`` whether or not a cycle trains beside it, so that training in the
+        background changes nothing but when it runs."""
+        with torch_threads(inference_threads()):
             frame = self.cache.encode(image)
             head = self._select(frame, now)
             if head is None:

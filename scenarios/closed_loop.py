@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from alter.config import AlterLabelConfig
 from alter.frames import CameraImage
 from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
@@ -49,18 +50,20 @@ class DriveResult:
 def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: DriveSpec = DriveSpec(),
               on_frame: Callable[[FrameRecord], None] | None = None,
               faults: FaultSchedule | None = None, keep: bool = True,
-              on_labels: Callable[[list], None] | None = None, label_process: bool = False) -> DriveResult:
+              on_labels: Callable[[list], None] | None = None, label_process: bool = False,
+              label_config: AlterLabelConfig = AlterLabelConfig()) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
     faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they are handed to the
     learners (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the
     result, so memory stays flat however long the drive (each frame's image and truth take ~4 MB at
-    512x384). ``label_process`` labels in a process of its own, beside the drive (same results)."""
+    512x384). ``label_process`` labels in a process of its own, beside the drive (same results);
+    ``label_config`` sets the labelling (delay, cost)."""
     single_threaded_blas()  # again: the world, the drive and the learners have loaded more BLAS copies by now
     drive = Drive(world, spec)
     faults = faults if faults is not None else FaultSchedule()
     extrinsic = lidar_extrinsic(drive.sim)
-    labeler = (LabelWorker(extrinsic, init=label_process_threads) if label_process
-               else NearToFarLabeler(extrinsic))
+    labeler = (LabelWorker(extrinsic, label_config, init=label_process_threads) if label_process
+               else NearToFarLabeler(extrinsic, label_config))
     pipe = AlterPipeline(labeler, learners)
     frames, labels = [], []
     sim_s = 0.0

@@ -12,10 +12,13 @@ from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 
+import torch
 from tqdm import tqdm
 
+from alter.config import AlterLabelConfig
 from alter.learner import LearnerConfig, training_threads
 from alter.model.checkpoint import VERSION, CheckpointError, load_heads, save_heads
+from alter.model.device import arithmetic
 from alter.model.ensemble import Head
 from alter.model.frame_cache import FrameCache
 from alter.pretrain import pretrain
@@ -45,22 +48,29 @@ def code_fingerprint(patterns: tuple[str, ...] = SHAPING_CODE) -> str:
     return h.hexdigest()
 
 
-def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int]) -> str:
-    """A hash of the pretraining scenarios (as validated), the learner configuration, the input size, the
-    checkpoint version, the shaping code and the training's thread count (torch's sums differ with it)."""
+def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int],
+              device: torch.device | None = None, labels: AlterLabelConfig = AlterLabelConfig()) -> str:
+    """A hash of the pretraining scenarios (as validated), the learner and labelling configuration, the input
+    size, the checkpoint version, the shaping code, the training's thread count and the arithmetic (precision
+    and instruction set): torch's sums differ with each."""
     blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "learner": repr(config),
-                       "input": list(input_size), "checkpoint_version": VERSION, "code": code_fingerprint(),
-                       "training_threads": training_threads()}, sort_keys=True)
+                       "labels": repr(labels), "input": list(input_size), "checkpoint_version": VERSION,
+                       "code": code_fingerprint(), "training_threads": training_threads(),
+                       "arithmetic": arithmetic(config.train.precision, device or torch.device("cpu"))},
+                      sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
-                     log: Callable[[str], None] = print, show_progress: bool = True) -> list[Head]:
+                     log: Callable[[str], None] = print, show_progress: bool = True,
+                     labels: AlterLabelConfig = AlterLabelConfig()) -> list[Head]:
     """Heads pretrained on the drives of the named scenarios (their whole duration), from the cache if
-    there, else built and cached."""
+    there, else built and cached. The learner and labelling settings are the caller's (the run's): the
+    named scenarios give only the drives."""
     sources = [load_scenario(n) for n in names]
     size = (cache.input.width, cache.input.height)
-    path = cache_dir() / "heads" / f"{'+'.join(s.name for s in sources)}-{heads_key(sources, config, size)}.pt"
+    key = heads_key(sources, config, size, cache.device, labels)
+    path = cache_dir() / "heads" / f"{'+'.join(s.name for s in sources)}-{key}.pt"
     if path.is_file():
         try:
             heads, _ = load_heads(path, config.decoder_widths, size)
@@ -77,14 +87,14 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
                 bar.n = round(f.image.t, 1)
                 bar.refresh()
 
-            labels: list = []
+            drive_labels: list = []
             run_drive(world_for(s), s.seconds, {}, drive_spec_for(s, truth=False), tick, keep=False,
-                      on_labels=labels.extend)
-        sequences.append([(im, lab.cost) for im, lab in labels])
+                      on_labels=drive_labels.extend, label_config=labels)
+        sequences.append([(im, lab.cost) for im, lab in drive_labels])
     log(f"pretrained heads: training on {sum(len(q) for q in sequences)} labelled frames ...")
     # a cache of its own: frames are keyed by time, and the pretraining drives' times repeat the run's
     own = FrameCache(cache.encoder, cache.input, precision=cache.precision)
-    heads = pretrain(sequences, own, config, progress=lambda r: log(
+    heads = pretrain(sequences, own, config, label_delay_s=labels.labels.delay_s, progress=lambda r: log(
         f"  cycle {len(r.losses)} steps on head {r.head_id}{' (new)' if r.new_head else ''}: loss "
         f"{r.losses[0] if r.losses else float('nan'):.2f} -> {r.losses[-1] if r.losses else float('nan'):.2f}, "
         f"recent {r.usable_loss:.2f}"))

@@ -28,7 +28,7 @@ from scenarios.closed_loop import FrameRecord, run_drive
 from scenarios.metrics import Scorer, fill_sparse, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
-from scenarios.world_setup import drive_spec_for, faults_for, world_for
+from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
 
 ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
 F15_S = 15.0
@@ -41,7 +41,7 @@ def learner_config(sc: Scenario) -> LearnerConfig:
     return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
                                            precision=t.precision),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
-                         seed=sc.seed)
+                         model_selection=sel.model_selection, lidar_fallback=sel.lidar_fallback, seed=sc.seed)
 
 
 def pretrain_config(sc: Scenario) -> LearnerConfig:
@@ -54,7 +54,8 @@ def pretrain_config(sc: Scenario) -> LearnerConfig:
 def build_learners(sc: Scenario, cache: FrameCache, log=print, progress: bool = True) -> dict:
     """One learner per method of the scenario (the labels themselves need none)."""
     cfg = learner_config(sc)
-    heads = pretrained_heads(sc.pretrained, cache, pretrain_config(sc), log, progress) if sc.pretrained else None
+    heads = (pretrained_heads(sc.pretrained, cache, pretrain_config(sc), log, progress, label_config_for(sc))
+             if sc.pretrained else None)
     make = {"alter": lambda: AlterLearner(cache, cfg, heads),
             "alter_no_ms": lambda: AlterLearner(cache, dataclasses.replace(cfg, model_selection=False), heads),
             "alter_no_adapt": lambda: AlterLearner(cache, dataclasses.replace(cfg, adapt=False), heads),
@@ -202,7 +203,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
             observe(f)
 
     result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc), keep=False,
-                       on_labels=scoring.on_labels, label_process=label_process)
+                       on_labels=scoring.on_labels, label_process=label_process, label_config=label_config_for(sc))
     bar.close()
     sim_s = result.sim_s
     wall = time.perf_counter() - t_start

@@ -10,6 +10,7 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from alter.config import CostConfig, LabelConfig
 from sim.faults.schedule import FAULT_TYPES, sensor_of
 from sim.world.biome import BiomeError, resolve_biome_path
 
@@ -107,18 +108,39 @@ class Training(Strict):
 
 class Selection(Strict):
     """Model selection's cosine-distance thresholds (the paper's by default; ``alter-sim distances`` measures
-    where a log's domains lie, ALTER-NOTES.md section 5.1)."""
+    where a log's domains lie, ALTER-NOTES.md section 5.1), and two switches for ablations."""
 
     cd_new: float = Field(0.45, gt=0, le=1)
     """Above this distance to every head, training copies the nearest into a new head."""
     cd_lidar: float = Field(0.75, gt=0, le=1)
     """Above this distance to the nearest usable head, inference falls back to the LiDAR-only view."""
+    model_selection: bool = True
+    """False: ALTER trains and serves one head (what ``alter_no_ms`` runs), for every ALTER method."""
+    lidar_fallback: bool = True
+    """False: once a head is published, ALTER serves its nearest head on every frame, never the LiDAR view."""
+
+
+class Labelling(Strict):
+    """The self-supervised labels: the near-to-far delay (s) and the cost's scales (alter.config; ALTER's
+    values by default, others script an ablation)."""
+
+    delay_s: float = Field(LabelConfig.delay_s, ge=0, le=60)
+    """An image is labelled from the map accumulated until this long after it was taken."""
+    planarity_scale: float = Field(CostConfig.s_p, ge=0, le=100)
+    """s_p of the cost's planarity term (0: the cost ignores planarity)."""
+    slope_scale: float = Field(CostConfig.s_s, ge=0, le=100)
+    """s_s of the cost's slope term."""
+    obstacle_height_m: float = Field(CostConfig.h_thresh_m, gt=0, le=10)
+    """Object height at or above which a pillar costs 10."""
 
 
 class Scenario(Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     seed: int = 0
+    sensor_seed: int | None = None
+    """Seeds the sensors' random draws (LiDAR and odometry noise, fault draws) apart from the world and the
+    learners; by default the scenario seed. Another value is another noise realisation of the same drive."""
     route: list[RouteSegment] = Field(min_length=1)
     speed_mps: float = Field(12.0, gt=1, le=20)
     duration_s: float | None = Field(None, gt=0)
@@ -134,10 +156,16 @@ class Scenario(Strict):
     """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
     training: Training = Training()
     selection: Selection = Selection()
+    labels: Labelling = Labelling()
 
     @property
     def seconds(self) -> float:
         return self.duration_s if self.duration_s is not None else self.route_seconds
+
+    @property
+    def sensors_seed(self) -> int:
+        """The seed of the sensors' random draws."""
+        return self.seed if self.sensor_seed is None else self.sensor_seed
 
     @property
     def route_seconds(self) -> float:

@@ -4,8 +4,10 @@ the drive's sensors."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 
+from alter.config import AlterLabelConfig
 from scenarios.schema import Scenario
 from sim.drive import DriveSpec
 from sim.faults.schedule import FaultSchedule
@@ -28,14 +30,25 @@ def world_for(sc: Scenario) -> World:
 
 
 def drive_spec_for(sc: Scenario, truth: bool = True) -> DriveSpec:
-    """Camera rendered at twice its output size (as the default 1024x750 -> 512x384), LiDAR and autopilot."""
+    """Camera rendered at twice its output size (as the default 1024x750 -> 512x384), LiDAR and autopilot;
+    the sensors' draws seeded from the scenario's sensor seed."""
     c = sc.camera
     camera = CameraSpec.for_output(c.width, c.height)
     lidar = LidarSpec(rpm=sc.lidar.rpm, range_noise_m=sc.lidar.range_noise_m)
     return DriveSpec(camera_hz=c.hz, camera=camera, lidar=lidar, driver=DriverSpec(target_speed_mps=sc.speed_mps),
-                     truth=truth, seed=sc.seed)
+                     truth=truth, seed=sc.sensors_seed)
 
 
 def faults_for(sc: Scenario) -> FaultSchedule:
-    """The scenario's fault timeline, its random draws seeded from the scenario seed."""
-    return FaultSchedule.from_specs([f.spec() for f in sc.faults], seed=sc.seed, allow_overlap=sc.faults_may_overlap)
+    """The scenario's fault timeline, its random draws seeded from the sensors' seed."""
+    return FaultSchedule.from_specs([f.spec() for f in sc.faults], seed=sc.sensors_seed,
+                                    allow_overlap=sc.faults_may_overlap)
+
+
+def label_config_for(sc: Scenario) -> AlterLabelConfig:
+    """ALTER's labelling settings with the scenario's delay and cost scales."""
+    base, lab = AlterLabelConfig(), sc.labels
+    return dataclasses.replace(
+        base, labels=dataclasses.replace(base.labels, delay_s=lab.delay_s),
+        cost=dataclasses.replace(base.cost, s_p=lab.planarity_scale, s_s=lab.slope_scale,
+                                 h_thresh_m=lab.obstacle_height_m))

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 
+import torch
+
 import scenarios.pretrained as pretrained
+from alter.config import AlterLabelConfig, LabelConfig
 from alter.learner import LearnerConfig
 from scenarios.schema import load_scenario
 
 
-def test_key_follows_scenarios_config_input_and_code(tmp_path, monkeypatch):
+def test_key_follows_scenarios_config_input_code_and_arithmetic(tmp_path, monkeypatch):
     (tmp_path / "alter").mkdir()
     source = tmp_path / "alter" / "cost.py"
     source.write_text("J = 6\n")
@@ -21,6 +24,14 @@ def test_key_follows_scenarios_config_input_and_code(tmp_path, monkeypatch):
     assert key != pretrained.heads_key([load_scenario("ci_pretrain_hill")], config, (256, 192))
     assert key != pretrained.heads_key(sources, dataclasses.replace(config, publish_latency_s=5.0), (256, 192))
     assert key != pretrained.heads_key(sources, config, (512, 384))
+    later = AlterLabelConfig(labels=LabelConfig(delay_s=3.0))
+    assert key != pretrained.heads_key(sources, config, (256, 192), labels=later)
+    before = torch.get_num_threads()
+    torch.set_num_threads(2 if before == 1 else 1)  # the arithmetic: torch's sums differ with the thread count
+    try:
+        assert key != pretrained.heads_key(sources, config, (256, 192))
+    finally:
+        torch.set_num_threads(before)
     source.write_text("J = 5\n")  # a labelling change, with every setting the same
     pretrained.code_fingerprint.cache_clear()
     assert key != pretrained.heads_key(sources, config, (256, 192))

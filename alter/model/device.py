@@ -4,6 +4,7 @@ hardware does bf16 matrix products natively (CUDA, or a CPU with AMX tiles), fp3
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Iterator
 
 import torch
@@ -16,11 +17,23 @@ def default_device() -> torch.device:
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
+def amx_in_use() -> bool:
+    """Whether torch's CPU kernels may use AMX: the CPU has its tiles and neither ``ATEN_CPU_CAPABILITY``
+    (torch's kernels below AVX-512) nor ``ONEDNN_MAX_CPU_ISA`` (oneDNN's) caps the ISA below them. The caps
+    are how an AMX machine stands in for an AVX2-only one, so 'auto' must follow them."""
+    if not getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)():
+        return False
+    if not torch.backends.cpu.get_cpu_capability().startswith("AVX512"):
+        return False
+    cap = os.environ.get("ONEDNN_MAX_CPU_ISA", os.environ.get("DNNL_MAX_CPU_ISA", "DEFAULT")).upper()
+    return cap in ("DEFAULT", "ALL") or "AMX" in cap  # avx512_core_amx, avx10_1_512_amx, ...
+
+
 def bf16_native(device: torch.device) -> bool:
-    """True where bf16 autocast is fast: CUDA with bf16 support, or an AMX-capable CPU."""
+    """True where bf16 autocast is fast: CUDA with bf16 support, or a CPU whose kernels use AMX tiles."""
     if device.type == "cuda":
         return torch.cuda.is_bf16_supported()
-    return bool(getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)())
+    return amx_in_use()
 
 
 def resolve_precision(precision: str, device: torch.device) -> str:
@@ -38,3 +51,13 @@ def autocast(precision: str, device: torch.device) -> Iterator[None]:
     enabled = resolve_precision(precision, device) == "bf16"
     with torch.autocast(device.type, dtype=torch.bfloat16, enabled=enabled):
         yield
+
+
+def arithmetic(precision: str, device: torch.device) -> dict[str, str | int]:
+    """What decides a run's last digits: the precision 'auto' resolves to, the kernels' instruction set and the
+    torch thread count. Runs that differ in it differ in the numbers (a few hundredths of mIoU once online
+    training has amplified them), so pretrained heads are cached per arithmetic and runs record theirs."""
+    isa = "cuda" if device.type == "cuda" else torch.backends.cpu.get_cpu_capability().lower()
+    if device.type == "cpu" and amx_in_use():
+        isa += "+amx"
+    return {"precision": resolve_precision(precision, device), "isa": isa, "torch_threads": torch.get_num_threads()}

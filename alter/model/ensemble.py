@@ -110,15 +110,16 @@ class Ensemble:
         best.last_used = now
         return best, False
 
-    def for_inference(self, recent_embeddings: torch.Tensor, now: float) -> Head | None:
-        """The head that should serve (its published version), or None for the LiDAR fallback."""
+    def for_inference(self, recent_embeddings: torch.Tensor, now: float, fallback: bool = True) -> Head | None:
+        """The head that should serve (its published version), or None for the LiDAR fallback; without
+        ``fallback`` the nearest published head, however far or unusable."""
         live = [h for h in self.heads if h.published is not None]
         if not live:
             return None
         d = [cosine_distance(recent_embeddings, h.published.bank) for h in live]
         i = min(range(len(d)), key=d.__getitem__)
         head = live[i]
-        if d[i] < self.config.cd_lidar and head.published.usable:
-            head.last_used = now
-            return head
-        return None
+        if fallback and not (d[i] < self.config.cd_lidar and head.published.usable):
+            return None
+        head.last_used = now
+        return head
