@@ -140,25 +140,85 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def _gate(args: argparse.Namespace) -> int:
-    from scenarios import gate
+    from scenarios import gate, gate_noise
 
-    runs = gate.run_gate(Path(args.out), progress=not args.quiet)
-    current = {n: gate.figures(m) for n, m in runs.items()}
-    checks = gate.orderings(runs)
+    if args.threads is not None and not 1 <= args.threads <= 256:
+        raise ValueError(f"--threads must lie in 1..256, got {args.threads}")
+    if args.sensor_seed is not None and not 0 <= args.sensor_seed < 2**32:
+        raise ValueError(f"--sensor-seed must lie in 0..2**32-1, got {args.sensor_seed}")
+    if args.inject:
+        return _gate_inject(args)
+    condition = gate_noise.Condition("as asked", args.sensor_seed, args.threads, args.precision, args.cpu)
+    nominal = condition == gate_noise.Condition("as asked")
+    if args.update and not nominal:
+        raise ValueError("--update records the nominal run (and measures the nuisances itself): drop --sensor-seed, "
+                         "--threads, --precision and --cpu")
+    out = Path(args.out)
+    runs = (gate.run_gate(out, progress=not args.quiet) if nominal
+            else gate_noise.measure(condition, out, progress=not args.quiet)["runs"])
+    if args.update:
+        return _gate_update(runs, out, args.quiet)
+    baseline = gate.load_baseline()
+    checks = gate.orderings(runs, baseline)
     for what, (ok, numbers) in checks.items():
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
-    if args.update:
-        old = gate.load_baseline() if gate.BASELINE.is_file() else {}
-        gate.write_baseline(runs)
-        changes = gate.diff_lines(old, current)
-        print("\n".join(changes) if changes else "gate: the baseline is unchanged")
-        print(f"gate: wrote {gate.BASELINE} ({len(changes)} figure(s) changed); commit it with the change")
-        return 0
-    problems = gate.compare(gate.load_baseline(), current)
+    problems = gate.compare(baseline, {n: gate.figures(m) for n, m in runs.items()})
+    broken = gate.broken(baseline, checks)
     for p in problems:
         print(f"  REGRESSION {p}")
-    print(f"gate: {len(problems)} figure(s) out of tolerance" if problems else "gate: every figure within tolerance")
-    return 1 if problems else 0
+    for b in broken:
+        print(f"  REGRESSION (held in the baseline) {b}")
+    print(f"gate: {len(problems)} figure(s) out of tolerance, {len(broken)} ordering(s) broken"
+          if problems or broken else "gate: every figure within tolerance, every ordering holds")
+    return 1 if problems or broken else 0
+
+
+def _gate_update(runs: dict, out: Path, quiet: bool) -> int:
+    from scenarios import gate, gate_noise
+
+    old = gate.load_baseline().figures if gate.BASELINE.is_file() and _has_spread(gate.BASELINE) else {}
+    baseline = gate_noise.record(runs, out, progress=not quiet)
+    gate.write_baseline(baseline)
+    for what, (ok, numbers) in gate.orderings(runs, baseline).items():
+        print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
+    widest = sorted(((s, n, k) for n, f in baseline.spread.items() for k, s in f.items() if s), reverse=True)[:5]
+    print("gate: widest spreads: " + "; ".join(f"{n}: {k} {s:.3f}" for s, n, k in widest))
+    changes = gate.diff_lines(old, baseline.figures)
+    print("\n".join(changes) if changes else "gate: the figures are unchanged")
+    print(f"gate: wrote {gate.BASELINE} ({len(changes)} figure(s) changed, spreads from "
+          f"{len(baseline.nuisances)} nuisance run(s)); commit it with the change")
+    return 0
+
+
+def _has_spread(path: Path) -> bool:
+    import json
+
+    return "spread" in json.loads(path.read_text())
+
+
+def _gate_inject(args: argparse.Namespace) -> int:
+    from scenarios import gate, gate_inject
+
+    names = gate_inject.resolve(args.inject)
+    baseline = gate.load_baseline()
+    out = Path(args.out) / "inject"
+    results = []
+    for i, name in enumerate(names, 1):
+        print(f"gate: injected regression {i}/{len(names)}: {name} ({gate_inject.INJECTIONS[name][0]}) ...",
+              flush=True)
+        r = gate_inject.inject(name, baseline, out, progress=not args.quiet)
+        caught = r["figures"] or r["orderings"]
+        print(f"  {name}: {'caught' if caught else 'NOT CAUGHT'} ({len(r['figures'])} figure(s), "
+              f"{len(r['orderings'])} ordering(s))", flush=True)
+        for line in (r["figures"][:5] + r["orderings"]):
+            print(f"    {line}")
+        results.append(r)
+    gate_inject.write_summary(results, out)
+    print(gate_inject.summary_md(results))
+    missed = [r["name"] for r in results if not (r["figures"] or r["orderings"])]
+    print(f"gate: {len(results) - len(missed)} of {len(results)} injected regressions fail the gate"
+          + (f"; NOT caught: {', '.join(missed)}" if missed else "") + f" (summary: {out / 'summary.md'})")
+    return 1 if missed else 0
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -223,7 +283,17 @@ def build_parser() -> argparse.ArgumentParser:
     dist.add_argument("--quiet", action="store_true", help="no progress bars")
     dist.set_defaults(func=_distances)
     g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
-    g.add_argument("--update", action="store_true", help="rewrite scenarios/ci_baseline.json and print the diff")
+    g.add_argument("--update", action="store_true",
+                   help="rewrite scenarios/ci_baseline.json: the figures and their spread under the nuisances "
+                        "(sensor seeds, threads, precision, CPU kind); about six gate runs")
+    g.add_argument("--inject", action="append", metavar="NAME",
+                   help="run the gate with a deliberate regression (repeatable; 'all': every one) and report "
+                        "what caught it; exits 1 if one was not caught")
+    g.add_argument("--sensor-seed", type=int, default=None, help="another seed of the sensors' noise")
+    g.add_argument("--threads", type=int, default=None, help="torch threads (a fresh process)")
+    g.add_argument("--precision", choices=["auto", "fp32", "bf16"], default=None, help="training precision")
+    g.add_argument("--cpu", choices=["native", "avx2"], default="native",
+                   help="avx2: compute as an AVX2-only CPU (on an AVX-512 machine; scenarios/cpu_kind.py)")
     g.add_argument("--out", default="out/gate", help="run directories")
     g.add_argument("--quiet", action="store_true", help="no progress bars")
     g.set_defaults(func=_gate)

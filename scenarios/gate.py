@@ -1,15 +1,19 @@
 """The CI regression gate: run the CI-sized scenarios, compare every method's figures with the committed
-baseline (``scenarios/ci_baseline.json``) within stated tolerances, and check the orderings ALTER exists
-for. ``alter-sim gate --update`` (``make update-baseline``) rewrites the baseline and prints what changed.
+baseline (``scenarios/ci_baseline.json``) and check the orderings ALTER exists for.
 
-Tolerances: a run is deterministic on one machine (same bytes, see ``tests/test_regression_gate.py``);
-they absorb what differs between machines (bf16 autocast where the CPU has AMX, fp32 elsewhere; BLAS
-kernels), not code changes."""
+A run is byte-for-byte repeatable on one machine, but its figures move with things that are not
+regressions: the sensors' noise seed, torch's thread count, the precision and the CPU's instruction set
+(online training amplifies a last-digit difference into hundredths of mIoU). ``alter-sim gate --update``
+(``make update-baseline``, see ``gate_noise``) therefore records, beside each figure, how far it moved under
+each such nuisance (its spread). A figure fails when it moves more than ``K`` times its spread, or more than
+a small floor where the spread is smaller; an ordering (ALTER above a baseline) fails when ALTER falls below
+by more than the margin derived the same way from the spread of the difference."""
 
 from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from scenarios.runner import run_scenario
@@ -17,9 +21,16 @@ from scenarios.schema import load_scenario
 
 GATE_SCENARIOS = ("ci_forest_to_hill_dropout", "ci_hill_to_forest")
 BASELINE = Path(__file__).parent / "ci_baseline.json"
-TOLERANCE = {"miou": 0.03, "fraction": 0.15}
-"""Largest accepted absolute change: mIoU figures (0..1) and fractions of frames (0..1)."""
+K = 3.0
+"""A figure fails beyond this many times its spread under the nuisances."""
+FLOOR = {"miou": 0.01, "fraction": 0.05}
+"""Smallest tolerance: mIoU figures (0..1) and fractions of frames (0..1)."""
 MIOU_KEYS = ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15", "miou_10_after_f15", "miou_h_after_f15")
+COMPARED = (("alter_no_adapt", "ALTER w/o adaptation"), ("lidar_only", "LiDAR-only"))
+WHEN = (("miou_h", ""), ("miou_h_after_f15", " after adaptation"))
+
+Figures = dict[str, dict[str, float | None]]
+"""Scenario name -> flat figure name -> value."""
 
 
 def figures(metrics: dict) -> dict[str, float | None]:
@@ -36,36 +47,87 @@ def figures(metrics: dict) -> dict[str, float | None]:
     return out
 
 
-def tolerance(key: str) -> float:
-    return TOLERANCE["fraction"] if key.endswith("fraction") else TOLERANCE["miou"]
+def _pairs(name: str, metrics: dict) -> dict[str, tuple[float | None, float | None]]:
+    """Each ordering of a run: ALTER's mIoU-H and the compared method's."""
+    m = metrics["methods"]
+    return {f"{name}: ALTER above {label}{when} (mIoU-H)": (m["alter"][key], m[other][key])
+            for key, when in WHEN for other, label in COMPARED}
 
 
-def compare(baseline: dict[str, dict], current: dict[str, dict]) -> list[str]:
+def differences(name: str, metrics: dict) -> dict[str, float | None]:
+    """ALTER's mIoU-H minus each compared method's, by ordering (positive: ALTER above)."""
+    return {what: None if a is None or b is None else round(a - b, 4)
+            for what, (a, b) in _pairs(name, metrics).items()}
+
+
+def all_differences(runs: dict[str, dict]) -> dict[str, float | None]:
+    return {k: v for name, m in runs.items() for k, v in differences(name, m).items()}
+
+
+@dataclass
+class Baseline:
+    """Committed figures, their spreads under the nuisances and the orderings' differences and spreads.
+    A spread of None: the figure was missing (None) in some runs and present in others."""
+
+    figures: Figures
+    spread: Figures
+    orderings: dict[str, float | None]
+    ordering_spread: dict[str, float | None]
+    nuisances: list[dict] = field(default_factory=list)
+    recorded_on: dict = field(default_factory=dict)
+    holds: dict[str, bool] = field(default_factory=dict)
+    """Which orderings and fault checks held when the baseline was recorded: the gate fails if one stops."""
+
+    def tolerance(self, scenario: str, key: str) -> float | None:
+        """The largest accepted change of a figure (None: any value, the figure's presence itself varies)."""
+        return tolerance(key, self.spread.get(scenario, {}).get(key, 0.0))
+
+    def margin(self, what: str) -> float | None:
+        """How far ALTER may fall below the other method in an ordering before it fails (None: no margin)."""
+        return tolerance("miou", self.ordering_spread.get(what, 0.0))
+
+
+def floor(key: str) -> float:
+    return FLOOR["fraction"] if key.endswith("fraction") else FLOOR["miou"]
+
+
+def tolerance(key: str, spread: float | None) -> float | None:
+    """``K`` times the spread, at least the floor of the figure's kind."""
+    return None if spread is None else max(floor(key), K * spread)
+
+
+def compare(baseline: Baseline, current: Figures) -> list[str]:
     """One line per figure that left its tolerance, appeared or disappeared (empty: the gate passes)."""
     problems = []
-    for scenario in sorted(set(baseline) | set(current)):
-        old, new = baseline.get(scenario, {}), current.get(scenario, {})
+    for scenario in sorted(set(baseline.figures) | set(current)):
+        old, new = baseline.figures.get(scenario, {}), current.get(scenario, {})
         for key in sorted(set(old) | set(new)):
             a, b = old.get(key, "missing"), new.get(key, "missing")
+            tol = baseline.tolerance(scenario, key) if key in old else 0.0
             if isinstance(a, float) and isinstance(b, float):
-                if abs(a - b) > tolerance(key) + 1e-9:
-                    problems.append(f"{scenario}: {key} {a:.3f} -> {b:.3f} (tolerance {tolerance(key):.2f})")
-            elif a != b:
+                if tol is not None and abs(a - b) > tol + 1e-9:
+                    spread = baseline.spread[scenario][key]
+                    problems.append(f"{scenario}: {key} {a:.3f} -> {b:.3f} (tolerance {tol:.3f}: "
+                                    f"{K:g} x spread {spread:.3f}, floor {floor(key):.2f})")
+            elif a != b and not (tol is None and a != "missing" and b != "missing"):
                 problems.append(f"{scenario}: {key} {a} -> {b}")
     return problems
 
 
-def orderings(runs: dict[str, dict]) -> dict[str, tuple[bool, str]]:
-    """The behaviours the product exists to check, each with whether it holds and the numbers behind it."""
+def orderings(runs: dict[str, dict], baseline: Baseline | None = None) -> dict[str, tuple[bool, str]]:
+    """The behaviours the product exists to check, each with whether it holds and the numbers behind it. An
+    ordering holds unless ALTER falls below by more than the baseline's margin for it (none: strictly above)."""
     out = {}
     for name, m in runs.items():
-        for key, when in (("miou_h", ""), ("miou_h_after_f15", " after adaptation")):
-            a = m["methods"]["alter"][key]
-            for other, label in (("alter_no_adapt", "ALTER w/o adaptation"), ("lidar_only", "LiDAR-only")):
-                b = m["methods"][other][key]
-                out[f"{name}: ALTER above {label}{when} (mIoU-H)"] = (
-                    (a > b, f"{a:.3f} vs {b:.3f}") if a is not None and b is not None
-                    else (False, f"no evaluated frame for {key}"))
+        for what, (a, b) in _pairs(name, m).items():
+            if a is None or b is None:
+                out[what] = (False, "no evaluated frame")
+                continue
+            margin = (baseline.margin(what) or 0.0) if baseline is not None else 0.0
+            d = a - b
+            ok = d > -margin if margin else d > 0
+            verdict = "above" if d > margin else "within noise" if ok else "below"
+            out[what] = (ok, f"{a:.3f} vs {b:.3f}: {verdict} (margin {margin:.3f})")
         for w in m.get("faults", {}).get("windows", []):
             if w["type"] != "camera_dropout":
                 continue
@@ -79,33 +141,49 @@ def orderings(runs: dict[str, dict]) -> dict[str, tuple[bool, str]]:
     return out
 
 
-def run_gate(out: Path, log: Callable[[str], None] = print, progress: bool = False) -> dict[str, dict]:
-    """Run every gate scenario into ``out/NAME``; returns their metrics by scenario name."""
+def broken(baseline: Baseline, checks: dict[str, tuple[bool, str]]) -> list[str]:
+    """The orderings and fault checks that held in the baseline and fail now, each with its numbers."""
+    return [f"{what}: {numbers}" for what, (ok, numbers) in checks.items() if baseline.holds.get(what) and not ok]
+
+
+def run_gate(out: Path, log: Callable[[str], None] = print, progress: bool = False,
+             overrides: dict | None = None) -> dict[str, dict]:
+    """Run every gate scenario into ``out/NAME`` (``overrides`` laid over each scenario's fields); returns
+    their metrics by scenario name."""
     runs = {}
     for name in GATE_SCENARIOS:
         log(f"gate: running {name} ...")
-        runs[name] = run_scenario(load_scenario(name), out / name, name, progress=progress)
+        runs[name] = run_scenario(load_scenario(name, overrides=overrides), out / name, name, progress=progress)
     return runs
 
 
-def load_baseline(path: Path = BASELINE) -> dict[str, dict]:
+def load_baseline(path: Path = BASELINE) -> Baseline:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no baseline yet; run `make update-baseline` to record one")
-    return json.loads(path.read_text())["figures"]
+    doc = json.loads(path.read_text())
+    if "spread" not in doc:
+        raise ValueError(f"{path}: a baseline without spreads (from before the noise-derived gate); "
+                         "run `make update-baseline` to record one")
+    return Baseline(doc["figures"], doc["spread"], doc["orderings"], doc["ordering_spread"],
+                    doc.get("nuisances", []), doc.get("recorded_on", {}), doc.get("holds", {}))
 
 
-def write_baseline(runs: dict[str, dict], path: Path = BASELINE) -> None:
-    doc = {"about": "CI regression gate baseline: `make update-baseline` rewrites it (scenarios/gate.py)",
-           "tolerance": TOLERANCE, "figures": {n: figures(m) for n, m in runs.items()}}
+def write_baseline(baseline: Baseline, path: Path = BASELINE) -> None:
+    doc = {"about": "CI regression gate baseline: `make update-baseline` rewrites it (scenarios/gate.py, "
+                    "scenarios/gate_noise.py); spread: the largest change of each figure under the nuisances",
+           "rule": {"k": K, "floor": FLOOR}, "recorded_on": baseline.recorded_on,
+           "figures": baseline.figures, "spread": baseline.spread,
+           "orderings": baseline.orderings, "ordering_spread": baseline.ordering_spread,
+           "holds": baseline.holds, "nuisances": baseline.nuisances}
     path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
 
 
-def diff_lines(baseline: dict[str, dict], current: dict[str, dict]) -> list[str]:
+def diff_lines(old: Figures, new: Figures) -> list[str]:
     """Every figure that changed at all, old -> new."""
     lines = []
-    for scenario in sorted(set(baseline) | set(current)):
-        old, new = baseline.get(scenario, {}), current.get(scenario, {})
-        for key in sorted(set(old) | set(new)):
-            if old.get(key) != new.get(key):
-                lines.append(f"{scenario}: {key}: {old.get(key)} -> {new.get(key)}")
+    for scenario in sorted(set(old) | set(new)):
+        a, b = old.get(scenario, {}), new.get(scenario, {})
+        for key in sorted(set(a) | set(b)):
+            if a.get(key) != b.get(key):
+                lines.append(f"{scenario}: {key}: {a.get(key)} -> {b.get(key)}")
     return lines

@@ -20,6 +20,7 @@ from tqdm import tqdm
 from alter.adaptive_svm import AdaptiveSvm, SvmConfig
 from alter.learner import LIDAR, AlterLearner, LearnerConfig
 from alter.lidar_only import LidarOnly
+from alter.model.device import arithmetic
 from alter.model.encoder import FrozenEncoder
 from alter.model.ensemble import EnsembleConfig
 from alter.model.frame_cache import FrameCache, ModelInput
@@ -211,6 +212,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
     metrics = {"scenario": sc.model_dump(mode="json"), "scenario_file": scenario_file, "seed": sc.seed,
                "sim_s": round(sim_s, 2), "wall_s": round(wall, 1),
                "realtime_factor": round(sim_s / max(drive_wall, 1e-9), 3), "machine": platform.machine(),
+               "arithmetic": arithmetic(sc.training.precision, cache.device),
                "code": code_fingerprint(RUN_CODE)[:16], "methods": scoring.scorer.summary()}
     if sc.faults:
         metrics["faults"] = scoring.fault_summary()

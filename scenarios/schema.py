@@ -205,8 +205,17 @@ def _location(err: dict) -> str:
     return ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-")) or "(top level)"
 
 
-def load_scenario(name_or_path: str | Path, seed: int | None = None) -> Scenario:
-    """Parse and validate a scenario; ``seed`` overrides the file's. Raises ScenarioError."""
+def merged(raw: dict, overrides: dict) -> dict:
+    """``raw`` with ``overrides`` laid over it, mappings merged key by key (a scripted change of a few fields)."""
+    out = dict(raw)
+    for key, value in overrides.items():
+        out[key] = merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def load_scenario(name_or_path: str | Path, seed: int | None = None, overrides: dict | None = None) -> Scenario:
+    """Parse and validate a scenario; ``seed`` overrides the file's, ``overrides`` any fields (merged into
+    the file's mappings). Raises ScenarioError."""
     path = resolve_scenario_path(name_or_path)
     if not path.is_file():
         names = ", ".join(sorted(p.stem for p in CATALOG.glob("*.yaml")))
@@ -219,7 +228,7 @@ def load_scenario(name_or_path: str | Path, seed: int | None = None) -> Scenario
         raise ScenarioError(f"{path}: expected a mapping of scenario fields, got {type(raw).__name__}")
     if seed is not None:
         raw["seed"] = seed
-    return validate_scenario(raw, str(path))
+    return validate_scenario(merged(raw, overrides or {}), str(path))
 
 
 def validate_scenario(raw: dict, origin: str) -> Scenario:

@@ -1,6 +1,6 @@
-"""The CI regression gate: the CI-sized scenarios against the committed baseline, the orderings ALTER
-exists for (determinism: ``test_run_scenario.py``). A deliberate change re-records the baseline
-(`make update-baseline`)."""
+"""The CI regression gate: the CI-sized scenarios against the committed baseline, within tolerances derived
+from the spread each figure showed under the nuisances (``make update-baseline``), and the orderings ALTER
+exists for (determinism: ``test_run_scenario.py``; injected regressions: ``test_gate_injections.py``)."""
 
 from __future__ import annotations
 
@@ -16,19 +16,41 @@ def runs(tmp_path_factory):
     return gate.run_gate(tmp_path_factory.mktemp("gate"), log=lambda s: None)
 
 
-def test_every_figure_matches_the_committed_baseline(runs):
-    problems = gate.compare(gate.load_baseline(), {n: gate.figures(m) for n, m in runs.items()})
+@pytest.fixture(scope="module")
+def baseline():
+    return gate.load_baseline()
+
+
+def test_every_figure_matches_the_committed_baseline(runs, baseline):
+    problems = gate.compare(baseline, {n: gate.figures(m) for n, m in runs.items()})
     assert not problems, "\n".join(problems) + "\nA deliberate change? `make update-baseline` and commit the file."
 
 
-def test_the_comparison_catches_a_drop(runs):
+def test_the_comparison_catches_a_drop_just_beyond_the_tolerance(runs, baseline):
     current = {n: gate.figures(m) for n, m in runs.items()}
-    worse = copy.deepcopy(current)
-    worse["ci_forest_to_hill_dropout"]["alter.miou_h"] -= 0.05
-    problems = gate.compare(current, worse)
-    assert len(problems) == 1 and "alter.miou_h" in problems[0]
-    del worse["ci_hill_to_forest"]["lidar_only.miou_10"]
-    assert any("missing" in p for p in gate.compare(current, worse))
+    worse = copy.deepcopy(baseline.figures)
+    key, scenario = "alter.miou_h", "ci_forest_to_hill_dropout"
+    tol = baseline.tolerance(scenario, key)
+    worse[scenario][key] -= tol * 1.01
+    problems = gate.compare(baseline, worse)
+    assert len(problems) == 1 and key in problems[0], problems
+    worse[scenario][key] = baseline.figures[scenario][key] - tol * 0.99
+    assert not gate.compare(baseline, worse)
+    del current["ci_hill_to_forest"]["lidar_only.miou_10"]
+    assert any("missing" in p for p in gate.compare(baseline, current))
+
+
+def test_tolerances_follow_the_measured_spread(baseline):
+    """Every tolerance is K times its figure's spread or the floor, and the spreads were measured under at
+    least the sensor-seed, thread and precision nuisances."""
+    names = " ".join(n["name"] for n in baseline.nuisances)
+    assert "sensor seed" in names and "thread" in names and "precision" in names, names
+    for scenario, spreads in baseline.spread.items():
+        for key, s in spreads.items():
+            tol = baseline.tolerance(scenario, key)
+            assert s is None or tol == max(gate.floor(key), gate.K * s)
+    assert any(s and gate.K * s > gate.floor(k) for f in baseline.spread.values() for k, s in f.items()), \
+        "no figure moved beyond the floor under any nuisance: the spreads were not measured"
 
 
 # "after adaptation": frames 15 s or more into their route segment (the paper's F15 is the first 15 s)
@@ -45,15 +67,20 @@ DOES_NOT_HOLD_YET = ["ci_forest_to_hill_dropout: ALTER above LiDAR-only (mIoU-H)
 
 
 @pytest.mark.parametrize("what", HOLDS)
-def test_ordering_holds(runs, what):
-    ok, numbers = gate.orderings(runs)[what]
+def test_ordering_holds(runs, baseline, what):
+    ok, numbers = gate.orderings(runs, baseline)[what]
     assert ok, f"{what}: {numbers}"
 
 
+def test_the_baseline_records_what_held(baseline):
+    assert all(baseline.holds.get(what) for what in HOLDS)
+    assert not any(baseline.holds.get(what) for what in DOES_NOT_HOLD_YET)
+
+
 @pytest.mark.xfail(strict=True, reason="at CI size (256x192, 8 m/s, 32 s of pretraining) ALTER on forest -> hill "
-                   "stays below LiDAR-only's interpolated mIoU-H over the whole run (0.340 vs 0.536; after "
-                   "adaptation it is above, 0.529 vs 0.510); strict: when it starts to hold, move it to HOLDS")
+                   "stays below LiDAR-only's interpolated mIoU-H over the whole run, beyond the noise margin; "
+                   "after adaptation it is above; strict: when it starts to hold, move it to HOLDS")
 @pytest.mark.parametrize("what", DOES_NOT_HOLD_YET)
-def test_ordering_not_yet_reached(runs, what):
-    ok, numbers = gate.orderings(runs)[what]
+def test_ordering_not_yet_reached(runs, baseline, what):
+    ok, numbers = gate.orderings(runs, baseline)[what]
     assert ok, f"{what}: {numbers}"

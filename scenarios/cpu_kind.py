@@ -1,0 +1,44 @@
+"""Run a command as if on the other kind of CPU this project meets: an AVX-512 + AMX machine capped, library
+by library, to the AVX2 instruction set of the AMD machines (no AVX-512, no AMX, no AVX-VNNI). Every library
+that picks its kernels at run time is told so by its own switch; torch's precision 'auto' then resolves to
+fp32 as it does there (``alter.model.device.amx_in_use``).
+
+    python -m scenarios.cpu_kind avx2 pytest -q      # make test-avx2
+
+Not capped: Embree inside Open3D (ray casts; no run-time switch) and MuJoCo (built for a fixed baseline)."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+AVX2_ONLY = {
+    "ATEN_CPU_CAPABILITY": "avx2",  # torch's own kernels
+    "ONEDNN_MAX_CPU_ISA": "AVX2",  # oneDNN: convolutions, and bf16 / AMX
+    "MKL_ENABLE_INSTRUCTIONS": "AVX2",  # MKL: torch's matrix products
+    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",  # NumPy's dispatched loops
+    "OPENBLAS_CORETYPE": "Zen",  # NumPy's and SciPy's OpenBLAS
+    "OPENCV_CPU_DISABLE": "AVX512-SKX,AVX512-CLX,AVX512-CNL,AVX512-ICL,AVX_VNNI",  # OpenCV's dispatched kernels
+    "LP_NATIVE_VECTOR_WIDTH": "256",  # Mesa's llvmpipe, which renders the camera
+}
+"""The environment that caps an AVX-512 machine to AVX2 (each variable is read when its library loads)."""
+KINDS = {"avx2": AVX2_ONLY, "native": {}}
+
+
+def env_for(kind: str) -> dict[str, str]:
+    """The variables that make this machine compute as ``kind`` ('avx2' or 'native')."""
+    if kind not in KINDS:
+        raise ValueError(f"CPU kind must be one of {', '.join(KINDS)}, got {kind!r}")
+    return dict(KINDS[kind])
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) < 2 or argv[0] not in KINDS:
+        print(f"usage: python -m scenarios.cpu_kind {{{','.join(KINDS)}}} COMMAND [ARGS...]", file=sys.stderr)
+        return 2
+    os.execvpe(argv[1], argv[1:], {**os.environ, **env_for(argv[0])})
+    return 0  # not reached
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,72 @@
+"""Proof that the gate can fail: deliberate regressions, each scripted as a change of the gate scenarios'
+fields, run through the gate one by one. Every one must fail it (a figure beyond its tolerance or an
+ordering that held and no longer does); one that passes is a gate that cannot see that regression."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from scenarios.gate import Baseline, broken, compare, figures, orderings, run_gate
+
+INJECTIONS: dict[str, tuple[str, dict]] = {
+    "no_training": ("no optimizer step online (training.steps_per_cycle 0)", {"training": {"steps_per_cycle": 0}}),
+    "no_model_selection": ("ALTER keeps one head (selection.model_selection false)",
+                           {"selection": {"model_selection": False}}),
+    "label_delay_0s": ("labels from the map as it stands when the image is taken (labels.delay_s 0)",
+                       {"labels": {"delay_s": 0.0}}),
+    "label_delay_30s": ("labels 30 s late, from a map that has moved on (labels.delay_s 30)",
+                        {"labels": {"delay_s": 30.0}}),
+    "no_lidar_fallback": ("a head serves every frame, the camera failed or not (selection.lidar_fallback false)",
+                          {"selection": {"lidar_fallback": False}}),
+    "no_planarity": ("the cost without its planarity term (labels.planarity_scale 0)",
+                     {"labels": {"planarity_scale": 0.0}}),
+}
+"""Name -> (what it breaks, the scenario fields that break it)."""
+
+
+def resolve(names: list[str]) -> list[str]:
+    """The injections named (``all``: every one), checked."""
+    if "all" in names:
+        return list(INJECTIONS)
+    unknown = [n for n in names if n not in INJECTIONS]
+    if unknown:
+        raise ValueError(f"--inject: unknown regression {', '.join(unknown)} (known: all, {', '.join(INJECTIONS)})")
+    return list(dict.fromkeys(names))
+
+
+def inject(name: str, baseline: Baseline, out: Path, log: Callable[[str], None] = print,
+           progress: bool = False) -> dict:
+    """Run the gate with one injected regression; what caught it (empty lists: nothing did)."""
+    runs = run_gate(out / name, log=log, progress=progress, overrides=INJECTIONS[name][1])
+    return {"name": name, "what": INJECTIONS[name][0],
+            "figures": compare(baseline, {n: figures(m) for n, m in runs.items()}),
+            "orderings": broken(baseline, orderings(runs, baseline))}
+
+
+def summary_md(results: list[dict]) -> str:
+    """A Markdown table: each injection, whether the gate failed, and the figures and orderings that caught it."""
+    lines = ["| injected regression | gate | figures out of tolerance | orderings broken | largest changes |",
+             "|---|---|---|---|---|"]
+    for r in results:
+        verdict = "fails (caught)" if r["figures"] or r["orderings"] else "**passes (not caught)**"
+        largest = "; ".join(sorted(r["figures"], key=_change, reverse=True)[:3]) or "-"
+        lines.append(f"| `{r['name']}`: {r['what']} | {verdict} | {len(r['figures'])} | {len(r['orderings'])} | "
+                     f"{largest} |")
+    return "\n".join(lines) + "\n"
+
+
+def _change(problem: str) -> float:
+    """How far a problem line's figure moved (0 for a figure that appeared or vanished)."""
+    try:
+        old, new = problem.split(" (tolerance")[0].rsplit(" ", 3)[1::2]
+        return abs(float(new) - float(old))
+    except ValueError:
+        return 0.0
+
+
+def write_summary(results: list[dict], out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(results, indent=1) + "\n")
+    (out / "summary.md").write_text(summary_md(results))
