@@ -5,10 +5,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 APT_PACKAGES := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libusb-1.0-0
+# two pytest workers, one test module at a time each: one process alone keeps ~1.2 of 2 cores busy
+PYTEST_WORKERS ?= -n 2 --dist loadscope
 export MUJOCO_GL ?= osmesa
 export PYOPENGL_PLATFORM ?= osmesa
 
-.PHONY: setup system-deps demo test test-all bench lint clean update-baseline
+.PHONY: setup system-deps demo test test-avx2 test-all bench lint clean update-baseline
 
 setup: $(STAMP)
 
@@ -33,10 +35,14 @@ demo: setup
 	@echo "demo: the report is out/demo/report.md (plots and sample frames beside it)"
 
 test: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q $(PYTEST_WORKERS)
+
+test-avx2: setup
+	$(BIN)/python -m scenarios.cpu_kind avx2 $(BIN)/python -m pytest -q $(PYTEST_WORKERS)
 
 test-all: setup
-	$(BIN)/python -m pytest -q -m "slow or not slow"
+	$(BIN)/python -m pytest -q $(PYTEST_WORKERS) -m "slow or not slow"
 
 update-baseline: setup
 	$(BIN)/alter-sim gate --update --quiet

@@ -32,10 +32,11 @@ def _labels(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from scenarios.runner import run_scenario
     from scenarios.schema import load_scenario, resolve_scenario_path
 
-    sc = load_scenario(args.scenario, seed=args.seed)
+    sc = load_scenario(args.scenario, seed=args.seed)  # before torch and the runner load: a bad file fails fast
+    from scenarios.runner import run_scenario
+
     out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
     print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
           flush=True)
@@ -162,8 +163,11 @@ def _gate(args: argparse.Namespace) -> int:
     checks = gate.orderings(runs, baseline)
     for what, (ok, numbers) in checks.items():
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
-    problems = gate.compare(baseline, {n: gate.figures(m) for n, m in runs.items()})
+    current = {n: gate.figures(m) for n, m in runs.items()}
+    problems = gate.compare(baseline, current)
     broken = gate.broken(baseline, checks)
+    ratio, which = gate.closest(baseline, current)
+    print(f"gate: closest to its tolerance: {which} ({ratio:.2f} of it)")
     for p in problems:
         print(f"  REGRESSION {p}")
     for b in broken:
@@ -176,7 +180,7 @@ def _gate(args: argparse.Namespace) -> int:
 def _gate_update(runs: dict, out: Path, quiet: bool) -> int:
     from scenarios import gate, gate_noise
 
-    old = gate.load_baseline().figures if gate.BASELINE.is_file() and _has_spread(gate.BASELINE) else {}
+    old = _recorded_figures(gate.BASELINE)
     baseline = gate_noise.record(runs, out, progress=not quiet)
     gate.write_baseline(baseline)
     for what, (ok, numbers) in gate.orderings(runs, baseline).items():
@@ -190,10 +194,11 @@ def _gate_update(runs: dict, out: Path, quiet: bool) -> int:
     return 0
 
 
-def _has_spread(path: Path) -> bool:
+def _recorded_figures(path: Path) -> dict:
+    """The figures of a baseline file of any version (none if there is no file)."""
     import json
 
-    return "spread" in json.loads(path.read_text())
+    return json.loads(path.read_text()).get("figures", {}) if path.is_file() else {}
 
 
 def _gate_inject(args: argparse.Namespace) -> int:

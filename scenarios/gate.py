@@ -114,6 +114,17 @@ def compare(baseline: Baseline, current: Figures) -> list[str]:
     return problems
 
 
+def closest(baseline: Baseline, current: Figures) -> tuple[float, str]:
+    """The figure that came nearest its tolerance: its change as a fraction of the tolerance, and its name."""
+    best = (0.0, "-")
+    for scenario, figs in current.items():
+        for key, b in figs.items():
+            a, tol = baseline.figures.get(scenario, {}).get(key), baseline.tolerance(scenario, key)
+            if isinstance(a, float) and isinstance(b, float) and tol:
+                best = max(best, (round(abs(a - b) / tol, 3), f"{scenario}: {key} {a:.3f} -> {b:.3f}"))
+    return best
+
+
 def orderings(runs: dict[str, dict], baseline: Baseline | None = None) -> dict[str, tuple[bool, str]]:
     """The behaviours the product exists to check, each with whether it holds and the numbers behind it. An
     ordering holds unless ALTER falls below by more than the baseline's margin for it (none: strictly above)."""

@@ -39,3 +39,13 @@ def flat_world(tmp_path_factory) -> World:
     path.write_text(yaml.safe_dump(raw))
     route = RouteSpec(segments=(Segment(str(path), 120.0),))
     return World(WorldSpec(route=route, terrain=TerrainSpec(corridor_m=150.0), texture_px=32, seed=1))
+
+
+LONGEST_FIRST = ("test_regression_gate.py", "test_run_scenario.py", "test_label_worker.py", "test_labels.py")
+"""The longest modules, collected first: ``make test`` runs two workers (pytest-xdist, one module at a time
+each), and a long module started last would run on alone."""
+
+
+def pytest_collection_modifyitems(items: list) -> None:
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_FIRST)))  # stable: the rest keep their order
