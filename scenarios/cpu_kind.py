@@ -5,7 +5,7 @@ fp32 as it does there (``alter.model.device.amx_in_use``).
 
     python -m scenarios.cpu_kind avx2 pytest -q      # make test-avx2
 
-Not capped: Embree inside Open3D (ray casts; no run-time switch) and MuJoCo (built for a fixed baseline)."""
+Not capped (no run-time switch found): Embree inside Open3D (ray casts) and MuJoCo (physics)."""
 
 from __future__ import annotations
 
