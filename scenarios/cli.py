@@ -212,15 +212,14 @@ def _gate_inject(args: argparse.Namespace) -> int:
         print(f"gate: injected regression {i}/{len(names)}: {name} ({gate_inject.INJECTIONS[name][0]}) ...",
               flush=True)
         r = gate_inject.inject(name, baseline, out, progress=not args.quiet)
-        caught = r["figures"] or r["orderings"]
-        print(f"  {name}: {'caught' if caught else 'NOT CAUGHT'} ({len(r['figures'])} figure(s), "
-              f"{len(r['orderings'])} ordering(s))", flush=True)
+        print(f"  {name}: {'caught' if gate_inject.caught(r) else 'NOT CAUGHT'} ({len(r['figures'])} figure(s), "
+              f"{len(r['orderings'])} ordering(s){', ' + r['error'] if r['error'] else ''})", flush=True)
         for line in (r["figures"][:5] + r["orderings"]):
             print(f"    {line}")
         results.append(r)
-    gate_inject.write_summary(results, out)
+        gate_inject.write_summary(results, out)  # after each: a killed run keeps what finished
     print(gate_inject.summary_md(results))
-    missed = [r["name"] for r in results if not (r["figures"] or r["orderings"])]
+    missed = [r["name"] for r in results if not gate_inject.caught(r)]
     print(f"gate: {len(results) - len(missed)} of {len(results)} injected regressions fail the gate"
           + (f"; NOT caught: {', '.join(missed)}" if missed else "") + f" (summary: {out / 'summary.md'})")
     return 1 if missed else 0

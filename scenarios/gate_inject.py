@@ -38,11 +38,20 @@ def resolve(names: list[str]) -> list[str]:
 
 def inject(name: str, baseline: Baseline, out: Path, log: Callable[[str], None] = print,
            progress: bool = False) -> dict:
-    """Run the gate with one injected regression; what caught it (empty lists: nothing did)."""
-    runs = run_gate(out / name, log=log, progress=progress, overrides=INJECTIONS[name][1])
-    return {"name": name, "what": INJECTIONS[name][0],
-            "figures": compare(baseline, {n: figures(m) for n, m in runs.items()}),
+    """Run the gate with one injected regression; what caught it (empty lists and no error: nothing did). A
+    gate run that fails with an error (the regression leaves too few labels to pretrain, say) fails the gate
+    too, as it would fail ``make test``."""
+    result = {"name": name, "what": INJECTIONS[name][0], "figures": [], "orderings": [], "error": None}
+    try:
+        runs = run_gate(out / name, log=log, progress=progress, overrides=INJECTIONS[name][1])
+    except (ValueError, RuntimeError) as exc:
+        return {**result, "error": f"the gate run failed: {exc}"}
+    return {**result, "figures": compare(baseline, {n: figures(m) for n, m in runs.items()}),
             "orderings": broken(baseline, orderings(runs, baseline))}
+
+
+def caught(result: dict) -> bool:
+    return bool(result["figures"] or result["orderings"] or result["error"])
 
 
 def summary_md(results: list[dict]) -> str:
@@ -50,8 +59,8 @@ def summary_md(results: list[dict]) -> str:
     lines = ["| injected regression | gate | figures out of tolerance | orderings broken | largest changes |",
              "|---|---|---|---|---|"]
     for r in results:
-        verdict = "fails (caught)" if r["figures"] or r["orderings"] else "**passes (not caught)**"
-        largest = "; ".join(sorted(r["figures"], key=_change, reverse=True)[:3]) or "-"
+        verdict = "fails (caught)" if caught(r) else "**passes (not caught)**"
+        largest = r["error"] or "; ".join(sorted(r["figures"], key=_change, reverse=True)[:3]) or "-"
         lines.append(f"| `{r['name']}`: {r['what']} | {verdict} | {len(r['figures'])} | {len(r['orderings'])} | "
                      f"{largest} |")
     return "\n".join(lines) + "\n"

@@ -12,7 +12,7 @@ from scenarios import gate, gate_inject
 @pytest.mark.parametrize("name", list(gate_inject.INJECTIONS))
 def test_an_injected_regression_fails_the_gate(tmp_path, name):
     r = gate_inject.inject(name, gate.load_baseline(), tmp_path, log=lambda s: None)
-    assert r["figures"] or r["orderings"], f"{name} ({r['what']}) passed the gate"
+    assert gate_inject.caught(r), f"{name} ({r['what']}) passed the gate"
 
 
 def test_every_injection_is_a_valid_change_of_every_gate_scenario():
