@@ -47,6 +47,7 @@ def test_inference_falls_back_to_lidar_when_far_or_unusable():
     assert ens.for_inference(forest, 3.0) is head, "inference sees the published head until republished"
     head.published = head.snapshot()
     assert ens.for_inference(forest, 4.0) is None
+    assert ens.for_inference(black, 5.0, fallback=False) is head, "without the fallback the head serves anyway"
 
 
 def test_capacity_drops_the_least_recently_used():
