@@ -5,8 +5,9 @@ A run is byte-for-byte repeatable on one machine, but its figures move with thin
 regressions: the sensors' noise seed, torch's thread count, the precision and the CPU's instruction set
 (online training amplifies a last-digit difference into hundredths of mIoU). ``alter-sim gate --update``
 (``make update-baseline``, see ``gate_noise``) therefore records, beside each figure, how far it moved under
-each such nuisance (its spread). A figure fails when it moves more than ``K`` times its spread, or more than
-a small floor where the spread is smaller; an ordering (ALTER above a baseline) fails when ALTER falls below
+each such nuisance (its spread). A figure fails when it moves more than ``K`` times its spread (at least the
+median spread of its method's figures of its kind in the scenario), or more than a small floor where that is
+smaller; an ordering (ALTER above a baseline) fails when ALTER falls below
 by more than the margin derived the same way from the spread of the difference."""
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from scenarios.runner import run_scenario
 from scenarios.schema import load_scenario
@@ -80,11 +83,25 @@ class Baseline:
 
     def tolerance(self, scenario: str, key: str) -> float | None:
         """The largest accepted change of a figure (None: any value, the figure's presence itself varies)."""
-        return tolerance(key, self.spread.get(scenario, {}).get(key, 0.0))
+        own = self.spread.get(scenario, {}).get(key, 0.0)
+        return None if own is None else tolerance(key, max(own, self.typical_spread(scenario, key)))
+
+    def typical_spread(self, scenario: str, key: str) -> float:
+        """The median spread of the figures of the same method and kind in the scenario: a floor under each of
+        them, since five nuisance runs can leave a noisy figure unmoved by chance (the Adaptive SVM's
+        dropout-window mIoU moved 0.000 in all five and 0.07 under another seed on the AVX2 CPU)."""
+        same = [s for k, s in self.spread.get(scenario, {}).items()
+                if s is not None and method_of(k) == method_of(key) and floor(k) == floor(key)]
+        return float(np.median(same)) if same else 0.0
 
     def margin(self, what: str) -> float | None:
         """How far ALTER may fall below the other method in an ordering before it fails (None: no margin)."""
         return tolerance("miou", self.ordering_spread.get(what, 0.0))
+
+
+def method_of(key: str) -> str:
+    """The method a flat figure name belongs to (``alter.miou_h``, ``fault[0].dust.during.alter.miou_h``)."""
+    return key.split(".")[-2]
 
 
 def floor(key: str) -> float:
@@ -106,7 +123,7 @@ def compare(baseline: Baseline, current: Figures) -> list[str]:
             tol = baseline.tolerance(scenario, key) if key in old else 0.0
             if isinstance(a, float) and isinstance(b, float):
                 if tol is not None and abs(a - b) > tol + 1e-9:
-                    spread = baseline.spread[scenario][key]
+                    spread = max(baseline.spread[scenario][key], baseline.typical_spread(scenario, key))
                     problems.append(f"{scenario}: {key} {a:.3f} -> {b:.3f} (tolerance {tol:.3f}: "
                                     f"{K:g} x spread {spread:.3f}, floor {floor(key):.2f})")
             elif a != b and not (tol is None and a != "missing" and b != "missing"):

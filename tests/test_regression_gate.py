@@ -41,14 +41,15 @@ def test_the_comparison_catches_a_drop_just_beyond_the_tolerance(runs, baseline)
 
 
 def test_tolerances_follow_the_measured_spread(baseline):
-    """Every tolerance is K times its figure's spread or the floor, and the spreads were measured under at
-    least the sensor-seed, thread and precision nuisances."""
+    """Every tolerance is K times its figure's spread (at least the typical spread of its method's figures) or
+    the floor, and the spreads were measured under at least the sensor-seed, thread and precision nuisances."""
     names = " ".join(n["name"] for n in baseline.nuisances)
     assert "sensor seed" in names and "thread" in names and "precision" in names, names
     for scenario, spreads in baseline.spread.items():
         for key, s in spreads.items():
             tol = baseline.tolerance(scenario, key)
-            assert s is None or tol == max(gate.floor(key), gate.K * s)
+            assert s is None or tol == max(gate.floor(key), gate.K * max(s, baseline.typical_spread(scenario, key)))
+            assert s is None or tol >= gate.K * s
     assert any(s and gate.K * s > gate.floor(k) for f in baseline.spread.values() for k, s in f.items()), \
         "no figure moved beyond the floor under any nuisance: the spreads were not measured"
 
