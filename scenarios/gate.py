@@ -83,8 +83,12 @@ class Baseline:
 
     def tolerance(self, scenario: str, key: str) -> float | None:
         """The largest accepted change of a figure (None: any value, the figure's presence itself varies)."""
+        return tolerance(key, self.effective_spread(scenario, key))
+
+    def effective_spread(self, scenario: str, key: str) -> float | None:
+        """A figure's own spread, at least the typical spread of its method's figures of its kind."""
         own = self.spread.get(scenario, {}).get(key, 0.0)
-        return None if own is None else tolerance(key, max(own, self.typical_spread(scenario, key)))
+        return None if own is None else max(own, self.typical_spread(scenario, key))
 
     def typical_spread(self, scenario: str, key: str) -> float:
         """The median spread of the figures of the same method and kind in the scenario: a floor under each of
@@ -113,9 +117,9 @@ def tolerance(key: str, spread: float | None) -> float | None:
     return None if spread is None else max(floor(key), K * spread)
 
 
-def compare(baseline: Baseline, current: Figures) -> list[str]:
-    """One line per figure that left its tolerance, appeared or disappeared (empty: the gate passes)."""
-    problems = []
+def problems(baseline: Baseline, current: Figures) -> list[tuple[float, str]]:
+    """Every figure that left its tolerance (with how far it moved), appeared or disappeared (moved 0)."""
+    out = []
     for scenario in sorted(set(baseline.figures) | set(current)):
         old, new = baseline.figures.get(scenario, {}), current.get(scenario, {})
         for key in sorted(set(old) | set(new)):
@@ -123,12 +127,16 @@ def compare(baseline: Baseline, current: Figures) -> list[str]:
             tol = baseline.tolerance(scenario, key) if key in old else 0.0
             if isinstance(a, float) and isinstance(b, float):
                 if tol is not None and abs(a - b) > tol + 1e-9:
-                    spread = max(baseline.spread[scenario][key], baseline.typical_spread(scenario, key))
-                    problems.append(f"{scenario}: {key} {a:.3f} -> {b:.3f} (tolerance {tol:.3f}: "
-                                    f"{K:g} x spread {spread:.3f}, floor {floor(key):.2f})")
+                    out.append((abs(a - b), f"{scenario}: {key} {a:.3f} -> {b:.3f} (tolerance {tol:.3f}: {K:g} x "
+                                f"spread {baseline.effective_spread(scenario, key):.3f}, floor {floor(key):.2f})"))
             elif a != b and not (tol is None and a != "missing" and b != "missing"):
-                problems.append(f"{scenario}: {key} {a} -> {b}")
-    return problems
+                out.append((0.0, f"{scenario}: {key} {a} -> {b}"))
+    return out
+
+
+def compare(baseline: Baseline, current: Figures) -> list[str]:
+    """One line per figure that left its tolerance, appeared or disappeared (empty: the gate passes)."""
+    return [line for _, line in problems(baseline, current)]
 
 
 def closest(baseline: Baseline, current: Figures) -> tuple[float, str]:

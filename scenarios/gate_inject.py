@@ -8,7 +8,7 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from scenarios.gate import Baseline, broken, compare, figures, orderings, run_gate
+from scenarios.gate import Baseline, broken, figures, orderings, problems, run_gate
 
 INJECTIONS: dict[str, tuple[str, dict]] = {
     "no_training": ("no optimizer step online (training.steps_per_cycle 0)", {"training": {"steps_per_cycle": 0}}),
@@ -46,8 +46,8 @@ def inject(name: str, baseline: Baseline, out: Path, log: Callable[[str], None] 
         runs = run_gate(out / name, log=log, progress=progress, overrides=INJECTIONS[name][1])
     except (ValueError, RuntimeError) as exc:
         return {**result, "error": f"the gate run failed: {exc}"}
-    return {**result, "figures": compare(baseline, {n: figures(m) for n, m in runs.items()}),
-            "orderings": broken(baseline, orderings(runs, baseline))}
+    found = sorted(problems(baseline, {n: figures(m) for n, m in runs.items()}), reverse=True)
+    return {**result, "figures": [line for _, line in found], "orderings": broken(baseline, orderings(runs, baseline))}
 
 
 def caught(result: dict) -> bool:
@@ -55,24 +55,16 @@ def caught(result: dict) -> bool:
 
 
 def summary_md(results: list[dict]) -> str:
-    """A Markdown table: each injection, whether the gate failed, and the figures and orderings that caught it."""
+    """A Markdown table: each injection, whether the gate failed, and the figures (largest change first) and
+    orderings that caught it."""
     lines = ["| injected regression | gate | figures out of tolerance | orderings broken | largest changes |",
              "|---|---|---|---|---|"]
     for r in results:
         verdict = "fails (caught)" if caught(r) else "**passes (not caught)**"
-        largest = r["error"] or "; ".join(sorted(r["figures"], key=_change, reverse=True)[:3]) or "-"
+        largest = r["error"] or "; ".join(r["figures"][:3]) or "-"
         lines.append(f"| `{r['name']}`: {r['what']} | {verdict} | {len(r['figures'])} | {len(r['orderings'])} | "
                      f"{largest} |")
     return "\n".join(lines) + "\n"
-
-
-def _change(problem: str) -> float:
-    """How far a problem line's figure moved (0 for a figure that appeared or vanished)."""
-    try:
-        old, new = problem.split(" (tolerance")[0].rsplit(" ", 3)[1::2]
-        return abs(float(new) - float(old))
-    except ValueError:
-        return 0.0
 
 
 def write_summary(results: list[dict], out: Path) -> None:

@@ -59,9 +59,8 @@ def nuisances() -> tuple[list[Condition], list[str]]:
            Condition(f"precision {other}", precision=other)]
     if amx_in_use():
         return [*out, Condition("AVX2-only CPU (approximated)", cpu="avx2")], []
-    return out, ["the AVX-512 + AMX CPU kind cannot be approximated on this CPU; its bf16 arithmetic is "
-                 f"measured by 'precision {other}' (emulated bf16)" if other == "bf16" else
-                 "no AMX in use here: the CPU-kind nuisance needs an AMX machine to cap"]
+    return out, ["the AVX-512 + AMX CPU kind cannot be approximated without AMX; its bf16 arithmetic is measured "
+                 "by 'precision bf16' (emulated here)"]
 
 
 def measure(condition: Condition, out: Path, progress: bool = False) -> dict:

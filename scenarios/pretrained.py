@@ -16,7 +16,7 @@ import torch
 from tqdm import tqdm
 
 from alter.config import AlterLabelConfig
-from alter.learner import LearnerConfig, training_threads
+from alter.learner import LearnerConfig
 from alter.model.checkpoint import VERSION, CheckpointError, load_heads, save_heads
 from alter.model.device import arithmetic
 from alter.model.ensemble import Head
@@ -51,11 +51,11 @@ def code_fingerprint(patterns: tuple[str, ...] = SHAPING_CODE) -> str:
 def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int],
               device: torch.device | None = None, labels: AlterLabelConfig = AlterLabelConfig()) -> str:
     """A hash of the pretraining scenarios (as validated), the learner and labelling configuration, the input
-    size, the checkpoint version, the shaping code, the training's thread count and the arithmetic (precision
-    and instruction set): torch's sums differ with each."""
+    size, the checkpoint version, the shaping code and the arithmetic (precision, instruction set, torch
+    threads, which also set the training's threads): torch's sums differ with each."""
     blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "learner": repr(config),
                        "labels": repr(labels), "input": list(input_size), "checkpoint_version": VERSION,
-                       "code": code_fingerprint(), "training_threads": training_threads(),
+                       "code": code_fingerprint(),
                        "arithmetic": arithmetic(config.train.precision, device or torch.device("cpu"))},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
