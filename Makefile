@@ -31,7 +31,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: setup
-	$(BIN)/alter-sim run smoke --out out/demo
+	$(BIN)/alter-sim run smoke --out out/demo --overwrite
 	@echo "demo: the report is out/demo/report.md (plots and sample frames beside it)"
 
 test: setup
@@ -45,10 +45,10 @@ test-all: setup
 	$(BIN)/python -m pytest -q $(PYTEST_WORKERS) -m "slow or not slow"
 
 update-baseline: setup
-	$(BIN)/alter-sim gate --update --quiet
+	$(BIN)/alter-sim gate --update --quiet --overwrite
 
 bench: setup
-	$(BIN)/alter-sim bench sim --json out/bench/sim.json
+	$(BIN)/alter-sim bench sim --json out/bench/sim.json --overwrite
 
 lint: setup
 	$(BIN)/ruff check .

@@ -3,41 +3,81 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from functools import partial
 from pathlib import Path
+from typing import NoReturn
+
+from sim.output_dir import check_output_dir, check_output_file
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 
 def _preview(args: argparse.Namespace) -> int:
+    _check_biomes(args.biome)
+    check_output_dir(Path(args.out), args.overwrite)
     from scenarios.preview import run_preview
 
-    for biome in args.biome:
-        print(f"preview: building and driving '{biome}' for {args.seconds:.0f} s ...", flush=True)
-        out = run_preview(biome, args.seconds, Path(args.out), seed=args.seed)
-        print(f"preview: wrote {out}", flush=True)
+    def write(tmp: Path) -> None:
+        for biome in args.biome:
+            print(f"preview: building and driving '{biome}' for {args.seconds:g} s ...", flush=True)
+            out = run_preview(biome, args.seconds, tmp, seed=args.seed)
+            print(f"preview: made {Path(args.out) / out.name}", flush=True)
+
+    _publish_dir(Path(args.out), write)
+    print(f"preview: wrote {args.out}", flush=True)
     return 0
 
 
 def _labels(args: argparse.Namespace) -> int:
+    _check_biomes(args.biome)
+    check_output_dir(Path(args.out), args.overwrite)
     from scenarios.label_figure import run_labels
 
-    for biome in args.biome:
-        print(f"labels: driving '{biome}' for {args.seconds:.0f} s and labelling its frames ...", flush=True)
-        out = run_labels(biome, Path(args.out), seconds=args.seconds, seed=args.seed)
-        print(f"labels: wrote {out} and its scores beside it", flush=True)
+    def write(tmp: Path) -> None:
+        for biome in args.biome:
+            print(f"labels: driving '{biome}' for {args.seconds:g} s and labelling its frames ...", flush=True)
+            out = run_labels(biome, tmp, seconds=args.seconds, seed=args.seed)
+            print(f"labels: made {Path(args.out) / out.name} and its scores beside it", flush=True)
+
+    _publish_dir(Path(args.out), write)
+    print(f"labels: wrote {args.out}", flush=True)
     return 0
+
+
+def _check_biomes(biomes: list[str]) -> None:
+    """Every ``--biome`` loads (a bundled name or a valid biome file), before any work."""
+    from sim.world.biome import load_biome
+
+    for b in biomes:
+        load_biome(b)
+
+
+def _publish_dir(out: Path, write) -> None:
+    """``write`` into a hidden sibling of ``out``; rename it into place only when every piece was written."""
+    import shutil
+
+    from sim.output_dir import publish, staging_dir
+
+    tmp = staging_dir(out)
+    try:
+        write(tmp)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    publish(tmp, out)
 
 
 def _run(args: argparse.Namespace) -> int:
     from scenarios.schema import load_scenario, resolve_scenario_path
 
     sc = load_scenario(args.scenario, seed=args.seed)  # before torch and the runner load: a bad file fails fast
+    out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
+    check_output_dir(out, args.overwrite)
     from scenarios.runner import run_scenario
 
-    out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
     print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
           flush=True)
     metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet,
@@ -52,21 +92,24 @@ def _run(args: argparse.Namespace) -> int:
 def _distances(args: argparse.Namespace) -> int:
     import json
 
+    from alter.log import LogError, SensorLog
+
+    if args.json:
+        check_output_file(Path(args.json), args.overwrite)
+    try:
+        logs = [SensorLog(p) for p in args.log]  # every log checked before the encoder loads
+    except LogError as e:
+        raise ValueError(str(e)) from None
     from tqdm import tqdm
 
     from alter.domain_distance import distance_table, log_embeddings, short_names, table_md
-    from alter.log import LogError, SensorLog
     from alter.model.encoder import FrozenEncoder
     from alter.model.ensemble import EnsembleConfig
     from alter.model.frame_cache import FrameCache, ModelInput
 
-    try:
-        logs = {name: SensorLog(p) for name, p in zip(short_names(args.log), args.log, strict=True)}
-    except LogError as e:
-        raise ValueError(str(e)) from None
     cache = FrameCache(FrozenEncoder(), ModelInput(args.width, args.height))
     embeddings = {}
-    for name, log in logs.items():
+    for name, log in zip(short_names(args.log), logs, strict=True):
         with tqdm(unit="frame", desc=f"encode {name}", disable=args.quiet) as bar:
             embeddings[name] = log_embeddings(log, cache, args.every, partial(_tick, bar))
     table = distance_table(embeddings, args.window, args.step)
@@ -101,10 +144,13 @@ def _list(args: argparse.Namespace) -> int:
 
 def _tables(args: argparse.Namespace) -> int:
     from scenarios.tables import run_tables
+    from sim.output_dir import fresh_dir
 
-    if args.seeds < 1 or args.workers < 1:
-        raise ValueError("--seeds and --workers must be at least 1")
-    path = run_tables(args.seeds, args.workers, Path(args.out))
+    out = Path(args.out)
+    check_output_dir(out, args.overwrite, resume=args.resume)
+    if args.overwrite or not out.exists() or not any(out.iterdir()):
+        fresh_dir(out)
+    path = run_tables(args.seeds, args.workers, out)
     print(path.read_text())
     print(f"tables: wrote {path}")
     return 0
@@ -120,8 +166,9 @@ def _record(args: argparse.Namespace) -> int:
     from sim.world.route import drive_route
     from sim.world.world import World, WorldSpec
 
-    if args.seconds <= 0 or args.hz <= 0 or args.speed <= 0 or min(args.width, args.height) < 16:
-        raise ValueError("--seconds, --hz and --speed must be positive and the image at least 16x16")
+    _check_biomes([args.biome])
+    _check_drive_seconds(args.seconds, args.speed)
+    check_output_dir(Path(args.out), args.overwrite)
     world = World(WorldSpec(route=drive_route(args.biome, args.seconds, args.speed), seed=args.seed))
     camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
@@ -140,13 +187,24 @@ def _record(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_drive_seconds(seconds: float, speed_mps: float) -> None:
+    """``--seconds`` of driving at ``--speed`` must fit the longest route a world may have."""
+    from sim.world.limits import MAX_ROUTE_M
+    from sim.world.route import max_drive_seconds
+
+    limit = max_drive_seconds(speed_mps)
+    if seconds > limit:
+        raise ValueError(f"--seconds {seconds:g} at --speed {speed_mps:g} m/s needs more route than the "
+                         f"{MAX_ROUTE_M:.0f} m a world may have: at most {limit:.0f} s at this speed")
+
+
 def _gate(args: argparse.Namespace) -> int:
+    from sim.output_dir import fresh_dir
+
+    check_output_dir(Path(args.out), args.overwrite)
     from scenarios import gate, gate_noise
 
-    if args.threads is not None and not 1 <= args.threads <= 256:
-        raise ValueError(f"--threads must lie in 1..256, got {args.threads}")
-    if args.sensor_seed is not None and not 0 <= args.sensor_seed < 2**32:
-        raise ValueError(f"--sensor-seed must lie in 0..2**32-1, got {args.sensor_seed}")
+    fresh_dir(Path(args.out))
     if args.inject:
         return _gate_inject(args)
     condition = gate_noise.Condition("as asked", args.sensor_seed, args.threads, args.precision, args.cpu)
@@ -226,6 +284,8 @@ def _gate_inject(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    if args.json:
+        check_output_file(Path(args.json), args.overwrite)
     from scenarios.bench import run_bench
 
     return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
@@ -233,26 +293,67 @@ def _bench(args: argparse.Namespace) -> int:
                      label_process=not args.in_process)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its usage errors on one line (the option and the problem) and exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _number(kind: type, lo: float, hi: float, lo_open: bool = False):
+    """An argparse type: a finite ``kind`` (int or float) in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except (ValueError, OverflowError):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}"
+                                             ) from None
+        if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
+            bounds = f"{lo}..{hi}" if kind is int else f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"{text} is outside {bounds}")
+        return v
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
+SEED = _number(int, 0, 2**32 - 1)
+PIXELS = _number(int, 64, 2048)
+COUNT = _number(int, 1, 10_000)
+PREVIEW_SECONDS = _number(float, 0, 480, lo_open=True)
+"""preview and labels drive at ~12 m/s: 480 s keeps their route within the world limit (sim/world/limits.py)."""
+
+
+def _outputs(p: argparse.ArgumentParser, default: str | None, what: str, required: bool = False) -> None:
+    """``--out`` and ``--overwrite``: an existing non-empty output is refused unless this tool wrote it and
+    the user says ``--overwrite``."""
+    p.add_argument("--out", default=default, required=required, help=what)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the output if it exists (only one alter-sim wrote)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="alter-sim", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="alter-sim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("preview", help="drive a biome and write a contact sheet PNG")
     p.add_argument("--biome", action="append", required=True,
                    help="bundled biome name (forest, hill) or a biome YAML path; repeat for several")
-    p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds to drive")
-    p.add_argument("--out", default="out/preview", help="output directory")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seconds", type=PREVIEW_SECONDS, default=20.0, help="simulated seconds to drive (at most 480)")
+    _outputs(p, "out/preview", "output directory")
+    p.add_argument("--seed", type=SEED, default=0)
     p.set_defaults(func=_preview)
     lab = sub.add_parser("labels", help="run ALTER's near-to-far labelling on a drive; write Fig. 3 and scores")
     lab.add_argument("--biome", action="append", required=True, help="bundled biome name or YAML path")
-    lab.add_argument("--seconds", type=float, default=30.0, help="simulated seconds to drive")
-    lab.add_argument("--out", default="out/labels", help="output directory")
-    lab.add_argument("--seed", type=int, default=0)
+    lab.add_argument("--seconds", type=PREVIEW_SECONDS, default=30.0,
+                     help="simulated seconds to drive (at most 480)")
+    _outputs(lab, "out/labels", "output directory")
+    lab.add_argument("--seed", type=SEED, default=0)
     lab.set_defaults(func=_labels)
     r = sub.add_parser("run", help="run a scenario (catalog name or YAML path) and write its report")
     r.add_argument("scenario")
-    r.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    r.add_argument("--out", default=None, help="run directory (default out/runs/NAME-seedN)")
+    r.add_argument("--seed", type=SEED, default=None, help="override the scenario's seed")
+    _outputs(r, None, "run directory (default out/runs/NAME-seedN)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--label-process", action="store_true",
                    help="label in a process beside the loop (same metrics; faster with 2 cores or more)")
@@ -260,30 +361,33 @@ def build_parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("list", help="the scenario catalog, one line each")
     ls.set_defaults(func=_list)
     tb = sub.add_parser("tables", help="run the catalog over seeds and write the paper's Tables I-III")
-    tb.add_argument("--seeds", type=int, default=3)
-    tb.add_argument("--workers", type=int, default=1, help="local processes")
-    tb.add_argument("--out", default="out/tables")
+    tb.add_argument("--seeds", type=_number(int, 1, 100), default=3)
+    tb.add_argument("--workers", type=_number(int, 1, 64), default=1, help="local processes")
+    _outputs(tb, "out/tables", "output directory (its runs/ are kept: see --resume)")
+    tb.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
     tb.set_defaults(func=_tables)
     rec = sub.add_parser("record", help="record a drive (images, scans, poses, truth) as a sensor log")
     rec.add_argument("--biome", required=True, help="bundled biome name (forest, hill) or a biome YAML path")
-    rec.add_argument("--seconds", type=float, default=30.0, help="simulated seconds to drive")
-    rec.add_argument("--out", required=True, help="log directory (docs/log-format.md)")
-    rec.add_argument("--seed", type=int, default=0, help="world and sensor seed")
-    rec.add_argument("--width", type=int, default=512, help="image width (pixels)")
-    rec.add_argument("--height", type=int, default=384, help="image height (pixels)")
-    rec.add_argument("--hz", type=float, default=2.0, help="camera frames per second")
-    rec.add_argument("--speed", type=float, default=12.0, help="autopilot cruise speed (m/s)")
+    rec.add_argument("--seconds", type=_number(float, 0, 3600, lo_open=True), default=30.0,
+                     help="simulated seconds to drive")
+    _outputs(rec, None, "log directory (docs/log-format.md)", required=True)
+    rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")
+    rec.add_argument("--width", type=_number(int, 16, 2048), default=512, help="image width (pixels)")
+    rec.add_argument("--height", type=_number(int, 16, 2048), default=384, help="image height (pixels)")
+    rec.add_argument("--hz", type=_number(float, 0, 30, lo_open=True), default=2.0, help="camera frames per second")
+    rec.add_argument("--speed", type=_number(float, 1, 20), default=12.0, help="autopilot cruise speed (m/s)")
     rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
     rec.add_argument("--quiet", action="store_true", help="no progress bar")
     rec.set_defaults(func=_record)
     dist = sub.add_parser("distances", help="how far apart sensor logs are in model selection's embedding space")
     dist.add_argument("log", nargs="+", help="sensor log directories (docs/log-format.md)")
-    dist.add_argument("--window", type=int, default=8, help="query frames (training selection: 8, inference: 10)")
-    dist.add_argument("--step", type=int, default=4, help="frames between query windows")
-    dist.add_argument("--every", type=int, default=1, help="encode every N-th image only")
-    dist.add_argument("--width", type=int, default=512, help="model input width (pixels)")
-    dist.add_argument("--height", type=int, default=384, help="model input height before the top-half crop")
+    dist.add_argument("--window", type=COUNT, default=8, help="query frames (training selection: 8, inference: 10)")
+    dist.add_argument("--step", type=COUNT, default=4, help="frames between query windows")
+    dist.add_argument("--every", type=COUNT, default=1, help="encode every N-th image only")
+    dist.add_argument("--width", type=PIXELS, default=512, help="model input width (pixels)")
+    dist.add_argument("--height", type=PIXELS, default=384, help="model input height before the top-half crop")
     dist.add_argument("--json", help="also write the table to this file")
+    dist.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
     dist.add_argument("--quiet", action="store_true", help="no progress bars")
     dist.set_defaults(func=_distances)
     g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
@@ -293,24 +397,25 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--inject", action="append", metavar="NAME",
                    help="run the gate with a deliberate regression (repeatable; 'all': every one) and report "
                         "what caught it; exits 1 if one was not caught")
-    g.add_argument("--sensor-seed", type=int, default=None, help="another seed of the sensors' noise")
-    g.add_argument("--threads", type=int, default=None, help="torch threads (a fresh process)")
+    g.add_argument("--sensor-seed", type=SEED, default=None, help="another seed of the sensors' noise")
+    g.add_argument("--threads", type=_number(int, 1, 256), default=None, help="torch threads (a fresh process)")
     g.add_argument("--precision", choices=["auto", "fp32", "bf16"], default=None, help="training precision")
     g.add_argument("--cpu", choices=["native", "avx2"], default="native",
                    help="avx2: compute as an AVX2-only CPU (on an AVX-512 machine; scenarios/cpu_kind.py)")
-    g.add_argument("--out", default="out/gate", help="run directories")
+    _outputs(g, "out/gate", "run directories")
     g.add_argument("--quiet", action="store_true", help="no progress bars")
     g.set_defaults(func=_gate)
     b = sub.add_parser("bench", help="measure speeds and print JSON")
     b.add_argument("what", choices=["sim", "labels", "learn", "gym", "loop"])
     b.add_argument("--json", help="also write the figures to this file")
+    b.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
     b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
     b.add_argument("--scenario", default="forest_seq1", help="loop: the scenario (catalog name or YAML path)")
-    b.add_argument("--seconds", type=float, default=None,
+    b.add_argument("--seconds", type=_number(float, 0, 7200, lo_open=True), default=None,
                    help="loop: simulated seconds (longer than the scenario stretches its route)")
     b.add_argument("--in-process", action="store_true",
                    help="loop: label in the loop's own process (default: a label process beside it)")
-    b.add_argument("--speed", type=float, default=None,
+    b.add_argument("--speed", type=_number(float, 1, 20), default=None,
                    help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
     b.set_defaults(func=_bench)
     return parser
@@ -323,9 +428,13 @@ def main(argv: list[str] | None = None) -> int:
     single_threaded_blas()
     try:
         return args.func(args)
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
-        print(f"alter-sim {args.command}: error: {exc}", file=sys.stderr)
+    except (ValueError, OSError, RuntimeError, MemoryError) as exc:
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"alter-sim {args.command}: error: {text}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"alter-sim {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -136,6 +136,8 @@ class Scorer:
             sources: dict[str, str] | None = None, filled: dict[str, np.ndarray] | None = None) -> None:
         """One frame: ``costs`` holds each method's (rows, W) cost (NaN: no prediction); ``filled`` the
         same maps after ``fill_sparse`` when the caller has them already."""
+        if not costs:
+            return
         rows = next(iter(costs.values())).shape[0]
         t_cls = truth.traversability[:rows]
         rng = truth.range_m[:rows]

@@ -130,16 +130,26 @@ def _shade(ax, sc: Scenario) -> None:
         ax.axvspan(w.start_s, w.end_s, color="C2", alpha=0.06, label="evaluated" if i == 0 else None)
 
 
+def running_mean(v: np.ndarray, k: int) -> np.ndarray:
+    """The mean of the finite values of ``v`` over a centred window of ``k`` (fewer for a short ``v``; NaN
+    where the window holds none): same length as ``v``."""
+    if len(v) == 0:
+        return v.astype(float)
+    k = min(k, len(v))
+    ones = np.ones(k)
+    total = np.convolve(np.nan_to_num(v), ones, "same")
+    count = np.convolve(np.isfinite(v).astype(float), ones, "same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1e-9), np.nan)[: len(v)]
+
+
 def _plot_miou(path: Path, sc: Scenario, tl) -> None:
     fig, ax = plt.subplots(figsize=(10, 4), dpi=90)
     _shade(ax, sc)
     t = np.array(tl.t)
     for m, vals in tl.miou.items():
         v = np.array([np.nan if x is None else x for x in vals], float)
-        k = 5
-        smooth = np.convolve(np.nan_to_num(v), np.ones(k), "same") / np.maximum(
-            np.convolve(np.isfinite(v).astype(float), np.ones(k), "same"), 1e-9)
-        ax.plot(t, smooth, color=COLOURS[m], label=LABELS[m], lw=1.6)
+        ax.plot(t, running_mean(v, 5), color=COLOURS[m], label=LABELS[m], lw=1.6)
     _segment_lines(ax, tl)
     ax.set(xlabel="simulated time (s)", ylabel="frame mIoU-H (5-frame mean)", ylim=(0, 1), xlim=(0, sc.seconds))
     ax.legend(fontsize=7, ncol=3, loc="lower left")

@@ -30,6 +30,7 @@ from scenarios.metrics import Scorer, fill_sparse, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
+from sim.output_dir import publish, staging_dir
 
 ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
 F15_S = 15.0
@@ -117,7 +118,7 @@ class RunScoring:
             return
         self.scorer.add(f.truth, {m: p.cost for m, p in f.predictions.items()}, in_f15,
                         {m: p.source for m, p in f.predictions.items()}, filled)
-        rows = next(iter(f.predictions.values())).cost.shape[0]
+        rows = next(iter(f.predictions.values())).cost.shape[0] if f.predictions else f.truth.traversability.shape[0]
         keep = self.sample_times and abs(t - self.sample_times[0]) < 0.5 / self.sc.camera.hz + 1e-9
         if keep:
             self.sample_times.pop(0)
@@ -229,17 +230,15 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
 
 
 def _write_atomically(out_dir: Path, write) -> None:
-    out_dir = Path(out_dir)
-    tmp = out_dir.with_name(f".{out_dir.name}.partial")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
+    """``write`` into a hidden sibling, then rename it to ``out_dir`` (replacing only a run directory this
+    tool wrote)."""
+    tmp = staging_dir(out_dir)
     try:
         write(tmp)
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        tmp.rename(out_dir)
-    finally:
+    except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    publish(tmp, out_dir)
 
 
 def metrics_json(metrics: dict) -> str:

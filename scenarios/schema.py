@@ -7,15 +7,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from alter.config import CostConfig, LabelConfig
-from sim.faults.schedule import FAULT_TYPES, sensor_of
-from sim.world.biome import BiomeError, resolve_biome_path
+from sim.faults.kinds import FAULT_SENSORS, fault_sensor
+from sim.world.biome import BiomeError, load_biome
+from sim.world.limits import MAX_ROUTE_M, WorldSizeError, check_objects, check_route_length, total_density
+from sim.world.terrain_spec import TerrainSpec
+from sim.yaml_file import YamlFileError, first_problem, read_yaml
 
 METHODS = ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels")
 CATALOG = Path(__file__).parent / "catalog"
+SEED_MAX = 2**32 - 1
+"""Largest seed: numpy's generators and MuJoCo take 32-bit seeds."""
 
 
 class ScenarioError(ValueError):
@@ -23,22 +27,22 @@ class ScenarioError(ValueError):
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 class RouteSegment(Strict):
     """A stretch of one biome: a bundled name or a biome YAML path, which recorded sequence of it (another
     sequence is another world), and its length in metres."""
 
-    biome: str
-    sequence: int = Field(1, ge=1)
-    length_m: float = Field(gt=0)
+    biome: str = Field(min_length=1, max_length=4096)
+    sequence: int = Field(1, ge=1, le=1_000_000)
+    length_m: float = Field(gt=0, le=MAX_ROUTE_M)
 
     @field_validator("biome")
     @classmethod
     def _biome_exists(cls, v: str) -> str:
         try:
-            resolve_biome_path(v)
+            load_biome(v)  # the file itself is checked with the scenario
         except BiomeError as exc:
             raise ValueError(str(exc)) from None
         return v
@@ -61,7 +65,7 @@ class Fault(Strict):
     """A scripted sensor fault (``sim/faults``): its type, window in simulated seconds, severity in [0, 1]
     and, for ``scan_delay``, the delay in seconds."""
 
-    type: Literal[tuple(FAULT_TYPES)]
+    type: Literal[tuple(FAULT_SENSORS)]
     start_s: float = Field(ge=0)
     end_s: float = Field(gt=0)
     severity: float = Field(1.0, ge=0, le=1)
@@ -99,7 +103,7 @@ class Training(Strict):
     """The training budget per 10 s cycle: optimizer steps (deterministic) or, if set, wall seconds."""
 
     steps_per_cycle: int = Field(30, ge=0, le=10_000)
-    train_seconds: float | None = Field(None, ge=0)
+    train_seconds: float | None = Field(None, ge=0, le=600)
     pretrain_steps_per_cycle: int = Field(30, ge=1, le=10_000)
     """Optimizer steps per cycle of the offline pretraining of the starting heads (not bound by the online
     10 s budget; the default keeps it equal to the online one)."""
@@ -135,24 +139,24 @@ class Labelling(Strict):
 
 
 class Scenario(Strict):
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
-    description: str = ""
-    seed: int = 0
-    sensor_seed: int | None = None
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=100)
+    description: str = Field("", max_length=10_000)
+    seed: int = Field(0, ge=0, le=SEED_MAX)
+    sensor_seed: int | None = Field(None, ge=0, le=SEED_MAX)
     """Seeds the sensors' random draws (LiDAR and odometry noise, fault draws) apart from the world and the
     learners; by default the scenario seed. Another value is another noise realisation of the same drive."""
-    route: list[RouteSegment] = Field(min_length=1)
+    route: list[RouteSegment] = Field(min_length=1, max_length=100)
     speed_mps: float = Field(12.0, gt=1, le=20)
     duration_s: float | None = Field(None, gt=0)
     """Simulated seconds to run; by default the route's length at the target speed."""
     camera: CameraSettings = CameraSettings()
     lidar: LidarSettings = LidarSettings()
-    faults: list[Fault] = []
+    faults: list[Fault] = Field([], max_length=256)
     faults_may_overlap: bool = False
     """Two faults of one sensor at once are an error unless this is set."""
-    methods: list[Literal[METHODS]] = list(METHODS)
-    evaluation: list[Window] = Field(min_length=1)
-    pretrained: list[str] = []
+    methods: list[Literal[METHODS]] = Field(list(METHODS), min_length=1)
+    evaluation: list[Window] = Field(min_length=1, max_length=1000)
+    pretrained: list[str] = Field([], max_length=20)
     """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
     training: Training = Training()
     selection: Selection = Selection()
@@ -184,25 +188,36 @@ class Scenario(Strict):
         if not self.faults_may_overlap:
             for i, a in enumerate(self.faults):
                 for b in self.faults[i + 1:]:
-                    if sensor_of(a.type) == sensor_of(b.type) and a.start_s < b.end_s and b.start_s < a.end_s:
+                    if fault_sensor(a.type) == fault_sensor(b.type) and a.start_s < b.end_s and b.start_s < a.end_s:
                         raise ValueError(f"faults: {a.type} ({a.start_s}-{a.end_s} s) and {b.type} ({b.start_s}-"
-                                         f"{b.end_s} s) act on the {sensor_of(a.type)} at once: they overlap "
+                                         f"{b.end_s} s) act on the {fault_sensor(a.type)} at once: they overlap "
                                          f"(set faults_may_overlap to allow it)")
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")
         return self
 
+    @model_validator(mode="after")
+    def _world_size(self) -> Scenario:
+        lengths = [s.length_m for s in self.route]
+        try:
+            check_route_length(lengths)
+            check_objects(lengths, [total_density(load_biome(s.biome)) for s in self.route], TerrainSpec().corridor_m)
+        except WorldSizeError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+
+
 
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
     """A catalog name (``smoke``) or a path to a YAML file."""
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return p
+    try:
+        if p.suffix in (".yaml", ".yml") or ("\0" not in str(p) and p.exists()):
+            return p
+    except OSError:  # a name too long for the file system
+        pass
     return CATALOG / f"{name_or_path}.yaml"
-
-
-def _location(err: dict) -> str:
-    return ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-")) or "(top level)"
 
 
 def merged(raw: dict, overrides: dict) -> dict:
@@ -214,16 +229,40 @@ def merged(raw: dict, overrides: dict) -> dict:
 
 
 def load_scenario(name_or_path: str | Path, seed: int | None = None, overrides: dict | None = None) -> Scenario:
-    """Parse and validate a scenario; ``seed`` overrides the file's, ``overrides`` any fields (merged into
-    the file's mappings). Raises ScenarioError."""
+    """Parse and validate a scenario, and the scenarios it pretrains on; ``seed`` overrides the file's,
+    ``overrides`` any fields (merged into the file's mappings). Raises ScenarioError."""
     path = resolve_scenario_path(name_or_path)
-    if not path.is_file():
-        names = ", ".join(sorted(p.stem for p in CATALOG.glob("*.yaml")))
-        raise ScenarioError(f"{path}: no such scenario file (catalog: {names})")
+    sc = _load(path, seed, overrides)
+    for i, name in enumerate(sc.pretrained):
+        source = resolve_scenario_path(name)
+        try:
+            same = source.resolve() == path.resolve()
+        except OSError:
+            same = False
+        if same:
+            raise ScenarioError(f"{path}: pretrained.{i}: names this scenario itself (it would pretrain on the "
+                                f"drive it is scored on)")
+        try:
+            _load(source)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{path}: pretrained.{i}: {exc}") from None
+    return sc
+
+
+def _load(path: Path, seed: int | None = None, overrides: dict | None = None) -> Scenario:
+    """One scenario file, validated (its ``pretrained`` names are not followed)."""
     try:
-        raw = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: not valid YAML: {str(exc).splitlines()[0]}") from None
+        is_file = path.is_file()
+    except OSError:
+        is_file = False
+    if not is_file:
+        names = ", ".join(sorted(p.stem for p in CATALOG.glob("*.yaml")))
+        shown = str(path) if len(str(path)) <= 160 else str(path)[:160] + "..."
+        raise ScenarioError(f"{shown}: no such scenario file (catalog: {names})")
+    try:
+        raw = read_yaml(path, "scenario")
+    except YamlFileError as exc:
+        raise ScenarioError(str(exc)) from None
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: expected a mapping of scenario fields, got {type(raw).__name__}")
     if seed is not None:
@@ -236,5 +275,4 @@ def validate_scenario(raw: dict, origin: str) -> Scenario:
     try:
         return Scenario.model_validate(raw)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        raise ScenarioError(f"{origin}: {_location(err)}: {err['msg']}") from None
+        raise ScenarioError(f"{origin}: {first_problem(exc)}") from None

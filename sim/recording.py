@@ -1,6 +1,6 @@
 """Recording a drive to disk in the sensor-log format of ``docs/log-format.md`` (odometry, sweeps, images
 with their calibration, and per-pixel truth), so ``alter`` can replay it as it would a vehicle's log and
-pretraining can read it. Written into ``DIR.partial`` and renamed when whole."""
+pretraining can read it. Written into a hidden sibling of DIR and renamed when whole."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from sim.drive import Drive, DriveSpec, FrameWithTruth, Measurement
+from sim.output_dir import OutputError, is_ours, publish, staging_dir
 from sim.sensors.lidar import LidarScan
 from sim.sensors.odometry import OdometrySample
 from sim.world.classes import Surface, Traversability
@@ -26,10 +27,9 @@ class LogWriter:
 
     def __init__(self, out: Path, T_base_lidar: np.ndarray, source: dict, truth: bool = True) -> None:
         self.out = Path(out)
-        if self.out.exists() and not (self.out / "log.json").exists() and any(self.out.iterdir()):
-            raise FileExistsError(f"{self.out} exists and is not a sensor log: choose another --out")
-        self.tmp = self.out.with_name(self.out.name + ".partial")
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        if self.out.exists() and any(self.out.iterdir()) and not is_ours(self.out):
+            raise OutputError(f"{self.out}: exists and was not written by alter-sim: choose another --out")
+        self.tmp = staging_dir(self.out)
         for sub in ("images", "sweeps") + (("truth",) if truth else ()):
             (self.tmp / sub).mkdir(parents=True)
         self.T_base_lidar, self.source, self.truth = np.asarray(T_base_lidar, float), source, truth
@@ -79,8 +79,7 @@ class LogWriter:
             meta["classes"] = {"surface": {int(s): s.name.lower() for s in Surface},
                                "traversability": {int(c): c.name.lower() for c in Traversability}}
         (self.tmp / "log.json").write_text(json.dumps(meta, indent=1))
-        shutil.rmtree(self.out, ignore_errors=True)
-        self.tmp.rename(self.out)
+        publish(self.tmp, self.out)
         return self.out
 
     def abort(self) -> None:

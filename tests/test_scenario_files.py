@@ -85,7 +85,7 @@ def test_broken_yaml_and_bad_fields_exit_2_cleanly_from_the_command_line(tmp_pat
     binary.write_bytes(bytes(range(256)) * 4)
     wrong = tmp_path / "wrong.yaml"
     wrong.write_text(yaml.safe_dump(_mutated(speed_mps="fast")))
-    for path, words in ((broken, "not valid YAML"), (binary, "YAML"), (wrong, "speed_mps"),
+    for path, words in ((broken, "not valid YAML"), (binary, "not UTF-8 text"), (wrong, "speed_mps"),
                         (tmp_path / "absent.yaml", "no such scenario file")):
         proc, out = _cli(tmp_path, path)
         assert proc.returncode == 2, proc.stderr

@@ -7,49 +7,74 @@ names the field.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
+from typing import Annotated
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from sim.world.limits import MAX_DENSITY_PER_HA
+from sim.yaml_file import YamlFileError, first_problem, read_yaml
 
 BIOME_DIR = Path(__file__).resolve().parent.parent / "biomes"
 
-RGB = tuple[float, float, float]
-Range = tuple[float, float]
+
+def _as_tuple(v: object) -> object:
+    """YAML gives lists; the strict models take the fixed-length fields as tuples."""
+    return tuple(v) if isinstance(v, list) else v
+
+
+Unit = Annotated[float, Field(ge=0, le=1)]
+RGB = Annotated[tuple[Unit, Unit, Unit], BeforeValidator(_as_tuple)]
+"""A colour: red, green, blue in [0, 1]."""
+Metres = Annotated[float, Field(ge=0, le=100)]
+Range = Annotated[tuple[Metres, Metres], BeforeValidator(_as_tuple)]
+"""A (low, high) range of metres, low <= high."""
+Wavelength = Annotated[float, Field(gt=0, le=10_000)]
+Density = Annotated[float, Field(ge=0, le=MAX_DENSITY_PER_HA)]
+Palette = Annotated[list[RGB], Field(min_length=1, max_length=64)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> _Strict:
+        for name in type(self).model_fields:
+            v = getattr(self, name)
+            if name.endswith("height_m") and isinstance(v, tuple) and v[0] > v[1]:
+                raise ValueError(f"{name}: low {v[0]} is above high {v[1]}")
+        return self
 
 
 class TerrainSpec(_Strict):
     """Heightmap shape: rolling ground plus long hills plus occasional steep banks (metres)."""
 
-    roll_amplitude_m: float = Field(gt=0)
-    roll_wavelength_m: float = Field(gt=0)
-    hill_amplitude_m: float = Field(ge=0)
-    hill_wavelength_m: float = Field(gt=0)
-    bumps_amplitude_m: float = Field(ge=0, description="small-scale roughness off the trail")
-    banks_per_km: float = Field(ge=0)
+    roll_amplitude_m: float = Field(gt=0, le=50)
+    roll_wavelength_m: Wavelength
+    hill_amplitude_m: float = Field(ge=0, le=200)
+    hill_wavelength_m: Wavelength
+    bumps_amplitude_m: float = Field(ge=0, le=5, description="small-scale roughness off the trail")
+    banks_per_km: float = Field(ge=0, le=100)
     bank_height_m: Range
 
 
 class TrailSpec(_Strict):
     """The trail's look; its width is set by the route (2.5-4 m)."""
 
-    colors: list[RGB] = Field(min_length=2)
+    colors: Annotated[list[RGB], Field(min_length=2, max_length=64)]
     rut_color: RGB
-    edge_softness_m: float = Field(gt=0)
+    edge_softness_m: float = Field(gt=0, le=10)
 
 
 class GrassSpec(_Strict):
     """Ground cover: short and tall grass patches, with their colours and blade heights (metres)."""
 
-    short_colors: list[RGB] = Field(min_length=2)
-    tall_colors: list[RGB] = Field(min_length=2)
+    short_colors: Annotated[list[RGB], Field(min_length=2, max_length=64)]
+    tall_colors: Annotated[list[RGB], Field(min_length=2, max_length=64)]
     dirt_color: RGB
     tall_fraction: float = Field(ge=0, le=1)
-    patch_wavelength_m: float = Field(gt=0)
+    patch_wavelength_m: Wavelength
     short_height_m: float = Field(gt=0, lt=1)
     tall_height_m: float = Field(gt=0, lt=1)
 
@@ -57,20 +82,20 @@ class GrassSpec(_Strict):
 class TreeSpec(_Strict):
     """Trees: density per hectare, total height, trunk and crown palettes, share of conifers."""
 
-    density_per_ha: float = Field(ge=0)
+    density_per_ha: Density
     height_m: Range
     trunk_color: RGB
-    crown_colors: list[RGB] = Field(min_length=1)
+    crown_colors: Palette
     conifer_fraction: float = Field(ge=0, le=1)
-    cluster_wavelength_m: float = Field(gt=0)
+    cluster_wavelength_m: Wavelength
 
 
 class ObjectSpec(_Strict):
     """A scattered object kind (bush, rock, log): density per hectare, height range (m), palette."""
 
-    density_per_ha: float = Field(ge=0)
+    density_per_ha: Density
     height_m: Range
-    colors: list[RGB] = Field(min_length=1)
+    colors: Palette
 
 
 class SkySpec(_Strict):
@@ -79,9 +104,9 @@ class SkySpec(_Strict):
     zenith: RGB
     horizon: RGB
     haze_color: RGB
-    haze_start_m: float = Field(gt=0)
-    haze_end_m: float = Field(gt=0)
-    sun_azimuth_deg: float
+    haze_start_m: float = Field(gt=0, le=100_000)
+    haze_end_m: float = Field(gt=0, le=100_000)
+    sun_azimuth_deg: float = Field(ge=-360, le=360)
     sun_elevation_deg: float = Field(gt=0, le=90)
     sun_color: RGB
     ambient: RGB
@@ -104,7 +129,7 @@ class TextureSpec(_Strict):
 class Biome(_Strict):
     """Everything that makes one environment look and feel different from another."""
 
-    name: str
+    name: str = Field(min_length=1, max_length=100)
     terrain: TerrainSpec
     trail: TrailSpec
     grass: GrassSpec
@@ -131,23 +156,32 @@ def resolve_biome_path(name_or_path: str | Path) -> Path:
     if text in bundled_biomes():
         return BIOME_DIR / f"{text}.yaml"
     path = Path(text)
-    if not path.is_file():
-        raise BiomeError(f"biome '{text}': neither a bundled biome ({', '.join(bundled_biomes())}) nor a file")
+    try:
+        exists = "\0" not in text and path.is_file()
+    except OSError:  # a name too long for the file system
+        exists = False
+    if not exists:
+        shown = text if len(text) <= 120 else text[:120] + "..."
+        raise BiomeError(f"biome {shown!r}: neither a bundled biome ({', '.join(bundled_biomes())}) nor a file")
     return path
 
 
 def load_biome(name_or_path: str | Path) -> Biome:
-    """Load and validate a biome by bundled name or file path."""
+    """Load and validate a biome by bundled name or file path (cached while the file is unchanged)."""
     path = resolve_biome_path(name_or_path)
+    stat = path.stat()
+    return _load(path.resolve(), stat.st_mtime_ns, stat.st_size)
+
+
+@lru_cache(maxsize=32)
+def _load(path: Path, mtime_ns: int, size: int) -> Biome:
     try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise BiomeError(f"{path}: not valid YAML: {exc}") from None
+        raw = read_yaml(path, "biome")
+    except YamlFileError as exc:
+        raise BiomeError(str(exc)) from None
     if not isinstance(raw, dict):
-        raise BiomeError(f"{path}: expected a mapping of biome fields")
+        raise BiomeError(f"{path}: expected a mapping of biome fields, got {type(raw).__name__}")
     try:
         return Biome.model_validate(raw)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        loc = ".".join(str(p) for p in first["loc"])
-        raise BiomeError(f"{path}: {loc}: {first['msg']}") from None
+        raise BiomeError(f"{path}: {first_problem(exc)}") from None

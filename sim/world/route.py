@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.noise import fbm
+from sim.world.limits import MAX_ROUTE_M, WorldSizeError, check_route_length
 
 
 @dataclass(frozen=True)
@@ -39,8 +40,10 @@ class RouteSpec:
         if not self.segments:
             raise ValueError("route: at least one segment is needed")
         for i, seg in enumerate(self.segments):
-            if seg.length_m <= 0:
-                raise ValueError(f"route.segments[{i}].length_m: must be positive, got {seg.length_m}")
+            if not np.isfinite(seg.length_m) or seg.length_m <= 0:
+                raise WorldSizeError(f"route.segments[{i}].length_m: must be a positive finite number of metres, "
+                                     f"got {seg.length_m}")
+        check_route_length(seg.length_m for seg in self.segments)
 
     @property
     def length_m(self) -> float:
@@ -115,3 +118,8 @@ def build_trail(route: RouteSpec, rng: np.random.Generator, ds: float = 0.5) -> 
     width = route.min_width_m + (route.max_width_m - route.min_width_m) * np.clip(wnoise, 0, 1)
     names = tuple(dict.fromkeys(seg.biome for seg in route.segments))
     return Trail(s, xy, heading, kappa, width, _biome_weights(route, s, names), names)
+
+
+def max_drive_seconds(speed_mps: float) -> float:
+    """The longest drive (s) at ``speed_mps`` whose ``drive_route`` stays within the route limit."""
+    return (MAX_ROUTE_M - 100.0) / 1.3 / speed_mps

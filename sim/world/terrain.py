@@ -19,22 +19,7 @@ from sim.noise import fbm
 from sim.world.biome import Biome
 from sim.world.classes import Surface
 from sim.world.route import Trail
-
-
-@dataclass(frozen=True)
-class TerrainSpec:
-    """Grid resolution and extent (metres)."""
-
-    cell_m: float = 1.0
-    """Grid spacing of the heightmap. Every 1 m cell is two world triangles: the same ones are drawn by
-    MuJoCo, ray cast by Open3D and, as a heightfield, collided with; texture carries the finer detail."""
-    tile_cells: int = 25
-    corridor_m: float = 130.0
-    """Tiles whose centre is farther than this from the trail are not built."""
-    trail_smoothing_m: float = 12.0
-    """Standard deviation of the along-trail smoothing of the trail's height profile."""
-    grading_m: float = 5.0
-    """Width of the blend from the trail's edge into the natural ground."""
+from sim.world.terrain_spec import TerrainSpec as TerrainSpec  # re-exported: where it was
 
 
 @dataclass
@@ -179,9 +164,10 @@ def _banks(
 
 
 def build_terrain(
-    trail: Trail, biomes: list[Biome], rng: np.random.Generator, spec: TerrainSpec = TerrainSpec()
+    trail: Trail, biomes: list[Biome], rng: np.random.Generator, spec: TerrainSpec | None = None
 ) -> Terrain:
     """Generate the heightmap, grade the trail into it, and classify every cell."""
+    spec = TerrainSpec() if spec is None else spec
     tile_m = spec.cell_m * spec.tile_cells
     # tile edges are offset from the start line so the straight lead-in does not run along a texture seam
     lo = np.floor((trail.xy.min(0) - spec.corridor_m) / tile_m) * tile_m - 0.37 * tile_m

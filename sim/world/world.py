@@ -15,6 +15,7 @@ import open3d as o3d
 
 from sim.world.biome import Biome, load_biome
 from sim.world.classes import Surface
+from sim.world.limits import check_world_size
 from sim.world.objects import ObjectPart, build_objects
 from sim.world.route import RouteSpec, Trail, build_trail
 from sim.world.terrain import Terrain, TerrainSpec, build_terrain
@@ -134,8 +135,10 @@ class World:
     def __init__(self, spec: WorldSpec) -> None:
         self.spec = spec
         seeds = np.random.SeedSequence(spec.seed).spawn(4)
+        by_name = {seg.biome: load_biome(seg.biome) for seg in spec.route.segments}
+        check_world_size(spec.route, by_name, spec.terrain.corridor_m)  # before anything is built
         self.trail: Trail = build_trail(spec.route, np.random.default_rng(seeds[0]))
-        self.biomes: list[Biome] = [load_biome(n) for n in self.trail.biome_names]
+        self.biomes: list[Biome] = [by_name[n] for n in self.trail.biome_names]
         self.terrain: Terrain = build_terrain(self.trail, self.biomes, np.random.default_rng(seeds[1]),
                                               spec.terrain)
         self.parts: list[ObjectPart] = build_objects(np.random.default_rng(seeds[2]), self.terrain, self.biomes)

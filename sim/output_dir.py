@@ -1,0 +1,130 @@
+"""Output directories that never cost a user their data: checked before any work (an existing file, a
+directory that is not empty, a place that cannot be written are refused), replaced only when the user says so
+and only when this tool wrote them (a marker file inside says it did), and published whole (written under a
+temporary name, renamed into place)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+MARKER = ".alter-sim-output"
+"""The file in every directory this tool writes; only such a directory may be replaced (``--overwrite``)."""
+
+
+class OutputError(ValueError):
+    """An output path that cannot or may not be written; the message names the option and the path."""
+
+
+def is_ours(path: Path) -> bool:
+    """Whether ``path`` is a directory this tool wrote (it holds the marker)."""
+    return (Path(path) / MARKER).is_file()
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path.absolute()
+    while not p.exists():
+        p = p.parent
+    return p
+
+
+def _check_writable(path: Path, flag: str) -> None:
+    """Create and remove a probe directory where ``path`` will be made; raise OutputError if that fails."""
+    base = _nearest_existing(path.absolute().parent)
+    if not base.is_dir():
+        raise OutputError(f"{flag} {path}: {base} is not a directory")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".alter-sim-probe-", dir=base))
+    except OSError as exc:
+        raise OutputError(f"{flag} {path}: cannot write in {base} ({exc.strerror or exc})") from None
+
+
+def _contains_cwd(path: Path) -> bool:
+    cwd, p = Path.cwd().resolve(), path.resolve()
+    return p == cwd or p in cwd.parents
+
+
+def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", resume: bool = False) -> None:
+    """Refuse, before any work, an output directory that is a file, a non-empty directory (unless
+    ``overwrite`` and this tool wrote it, or ``resume`` and this tool wrote it), the working directory or
+    one above it, or one in a place that cannot be written."""
+    path = Path(path)
+    try:
+        exists, is_dir = path.exists(), path.is_dir()
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise OutputError(f"{flag} {str(path)[:160]}: unusable path ({exc.strerror or exc})") from None
+    if exists and not is_dir:
+        raise OutputError(f"{flag} {path}: exists and is not a directory")
+    if exists and _contains_cwd(path):
+        raise OutputError(f"{flag} {path}: is the working directory or one above it; name a new directory")
+    if exists and any(path.iterdir()):
+        allowed = "--overwrite" + (" or --resume" if resume else "")
+        if not (overwrite or resume):
+            raise OutputError(f"{flag} {path}: exists and is not empty; pass {allowed} to use it, or name a new "
+                              f"directory")
+        if not is_ours(path):
+            raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no {MARKER} in it): "
+                              f"refusing to touch it even with {allowed}")
+    _check_writable(path, flag)
+
+
+def check_output_file(path: Path, overwrite: bool = False, flag: str = "--json") -> None:
+    """Refuse, before any work, an output file that exists (unless ``overwrite``), is a directory, or lies
+    where nothing can be written."""
+    path = Path(path)
+    try:
+        exists, is_file = path.exists(), path.is_file()
+    except OSError as exc:
+        raise OutputError(f"{flag} {str(path)[:160]}: unusable path ({exc.strerror or exc})") from None
+    if exists and not is_file:
+        raise OutputError(f"{flag} {path}: exists and is not a file")
+    if exists and not overwrite:
+        raise OutputError(f"{flag} {path}: exists; pass --overwrite to replace it, or name a new file")
+    _check_writable(path, flag)
+
+
+def mark(path: Path) -> None:
+    """Mark ``path`` as written by this tool (``--overwrite`` may replace it later)."""
+    (Path(path) / MARKER).write_text("written by alter-sim; 'alter-sim ... --overwrite' may replace this "
+                                     "directory\n")
+
+
+def fresh_dir(path: Path) -> Path:
+    """An empty, marked directory at ``path`` for work written piece by piece: an existing one this tool
+    wrote is removed first (the caller checked the user asked for that); any other is refused."""
+    path = Path(path)
+    if path.exists() and any(path.iterdir()):
+        if not is_ours(path):
+            raise OutputError(f"{path}: exists and was not written by alter-sim; refusing to replace it")
+        shutil.rmtree(path)
+    path.mkdir(parents=True, exist_ok=True)
+    mark(path)
+    return path
+
+
+def staging_dir(out: Path) -> Path:
+    """A new, empty sibling of ``out`` (hidden, unique) to write into before ``publish``."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+
+
+def publish(tmp: Path, out: Path) -> None:
+    """Mark ``tmp`` and rename it to ``out``, replacing an ``out`` this tool wrote (any other is refused and
+    ``tmp`` removed)."""
+    tmp, out = Path(tmp), Path(out)
+    try:
+        mark(tmp)
+        if out.exists() and any(out.iterdir()) and not is_ours(out):
+            raise OutputError(f"{out}: exists and was not written by alter-sim; refusing to replace it")
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            out.rename(old / out.name)
+        tmp.rename(out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
