@@ -143,11 +143,12 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _tables(args: argparse.Namespace) -> int:
-    from scenarios.tables import run_tables
     from sim.output_dir import fresh_dir
 
     out = Path(args.out)
     check_output_dir(out, args.overwrite, resume=args.resume)
+    from scenarios.tables import run_tables
+
     if args.overwrite or not out.exists() or not any(out.iterdir()):
         fresh_dir(out)
     path = run_tables(args.seeds, args.workers, out)
@@ -157,6 +158,9 @@ def _tables(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace) -> int:
+    _check_biomes([args.biome])
+    _check_drive_seconds(args.seconds, args.speed)
+    check_output_dir(Path(args.out), args.overwrite)
     from tqdm import tqdm
 
     from sim.drive import DriveSpec
@@ -166,9 +170,6 @@ def _record(args: argparse.Namespace) -> int:
     from sim.world.route import drive_route
     from sim.world.world import World, WorldSpec
 
-    _check_biomes([args.biome])
-    _check_drive_seconds(args.seconds, args.speed)
-    check_output_dir(Path(args.out), args.overwrite)
     world = World(WorldSpec(route=drive_route(args.biome, args.seconds, args.speed), seed=args.seed))
     camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
@@ -297,7 +298,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse, with its usage errors on one line (the option and the problem) and exit 2."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see '{self.prog} --help')\n")
 
 
 def _number(kind: type, lo: float, hi: float, lo_open: bool = False):

@@ -181,7 +181,8 @@ def _plot_sources(path: Path, sc: Scenario, tl) -> None:
         ax.set_ylim(-0.5, len(levels) - 0.5)
         ax.set_xlim(0, sc.seconds)
         ax.set_ylabel(LABELS[m], fontsize=7)
-    axes[0, 0].legend(fontsize=7, loc="upper right")
+    if axes[0, 0].get_legend_handles_labels()[0]:
+        axes[0, 0].legend(fontsize=7, loc="upper right")
     axes[0, 0].set_title(f"{sc.name}: which model served each frame")
     axes[-1, 0].set_xlabel("simulated time (s)")
     fig.tight_layout()

@@ -140,3 +140,12 @@ def test_faults_of_one_sensor_may_not_overlap_but_different_sensors_compose():
     assert len(both.windows()) == 2
     with pytest.raises(ValueError, match="unknown fault type"):
         FaultSchedule.from_specs([{"type": "lens_flare_9000", "start_s": 1, "end_s": 2}])
+
+
+def test_fault_names_for_validation_match_the_implementations():
+    """``sim.faults.kinds`` (read by the fast scenario validation) names exactly the implemented faults."""
+    from sim.faults.kinds import FAULT_SENSORS, fault_sensor
+    from sim.faults.schedule import FAULT_TYPES, sensor_of
+
+    assert set(FAULT_SENSORS) == set(FAULT_TYPES)
+    assert all(fault_sensor(k) == sensor_of(k) for k in FAULT_TYPES)
