@@ -5,6 +5,10 @@ The world is rebuilt only when the route or the world seed changes (a build cost
 reset puts the vehicle back at the trail's start. Faults given in ``reset`` options corrupt the
 observations exactly as in a scenario; the reward and ``info`` always use the truth.
 
+Every constructor argument, ``reset`` seed and option, and action is checked before any work: a bad one is a
+one-line ValueError naming it (``WorldSizeError`` for a route over the limits of ``sim/world/limits.py``,
+``BiomeError`` for a biome that does not load), and a refused ``reset`` or ``step`` changes nothing.
+
 Observation (a ``Dict``; keys of switched-off sensors are absent):
 
 - ``image``: (H, W, 3) uint8 RGB from the front camera, taken at the end of the step;
@@ -29,7 +33,10 @@ also carries the true chassis pose (4x4), the camera pose, and the truth maps of
 
 from __future__ import annotations
 
+import numbers
+from collections.abc import Mapping
 from dataclasses import replace
+from pathlib import PurePath
 from typing import Any
 
 import gymnasium as gym
@@ -38,12 +45,14 @@ from gymnasium import spaces
 
 from sim.drive import Drive, DriveSpec, FrameWithTruth
 from sim.faults.schedule import FaultSchedule
+from sim.inputs import check_fields, check_number, show
 from sim.sensors import vlp32c
 from sim.sensors.camera import Camera, CameraSpec
 from sim.sensors.lidar import LidarScan, LidarSpec
 from sim.sensors.odometry import OdometrySample
 from sim.vehicle.contact import HIGH_COST, ground_cost, obstacle_cost
-from sim.world.biome import load_biome
+from sim.world.biome import Biome, BiomeError, bundled_biomes, load_biome
+from sim.world.limits import WorldSizeError, check_route_length, check_world_size
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain import TerrainSpec
 from sim.world.world import World, WorldSpec
@@ -65,20 +74,140 @@ def state_vector(sample: OdometrySample) -> np.ndarray:
     return np.concatenate([p, [roll, pitch, yaw], sample.velocity_world]).astype(np.float32)
 
 
-def parse_route(options: dict, default_biome: str, default_m: float) -> tuple[Segment, ...]:
-    """The route of ``reset`` options: ``route`` (a list of ``{"biome", "length_m"}``) or ``biome``."""
+MAX_SEGMENTS = 64
+"""Most segments a route may have (blending biomes costs a pass over the trail per segment)."""
+ROUTE_FIELDS = ("biome", "length_m")
+OPTION_KEYS = ("biome", "route", "faults")
+MAX_SIZE_PX = 2048
+MAX_CONTROL_HZ = 200.0
+"""One action per physics step (5 ms); faster would need camera frames more often than physics steps."""
+MIN_CONTROL_HZ = 0.1
+MAX_TIME_LIMIT_S = 3600.0
+CORRIDOR_RANGE_M = (25.0, 200.0)
+"""Half-width of built terrain around the trail: at least one 25 m tile, at most what the limits assume."""
+
+
+def check_int(name: str, value: Any, lo: int, hi: int | None, unit: str = "") -> int:
+    """``value`` as an int; a ValueError naming ``name`` unless it is an integer (not a bool) in [lo, hi]
+    (no upper bound when ``hi`` is None)."""
+    if (not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < lo
+            or (hi is not None and value > hi)):
+        bounds = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        unit = f" ({unit})" if unit else ""
+        raise ValueError(f"{name}: must be an integer {bounds}{unit}, got {type(value).__name__} {show(value)}")
+    return int(value)
+
+
+def check_flag(name: str, value: Any) -> bool:
+    """``value`` as a bool; a ValueError naming ``name`` unless it is True or False."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name}: must be True or False, got {type(value).__name__} {show(value)}")
+    return bool(value)
+
+
+def check_biome(name: str, value: Any) -> Biome:
+    """The biome that ``value`` (a bundled name or a YAML path) names; a one-line ValueError naming ``name``."""
+    if not isinstance(value, str | PurePath):
+        raise ValueError(f"{name}: must be a biome name ({', '.join(bundled_biomes())}) or a YAML file path, "
+                         f"got {type(value).__name__} {show(value)}")
+    try:
+        return load_biome(value)
+    except (OSError, ValueError) as exc:  # OSError: a path too long, unreadable, ...
+        raise BiomeError(f"{name}: {' '.join(str(exc).split())}") from None
+
+
+def _segment(i: int, raw: Any, biomes: dict[str, Biome]) -> Segment:
+    """Route segment ``i`` from ``{"biome": NAME, "length_m": METRES}``; its biome is loaded into ``biomes``."""
+    where = f"route[{i}]"
+    if not isinstance(raw, Mapping):
+        raise ValueError(f"{where}: must be {{'biome': NAME, 'length_m': METRES}}, got {show(raw)}")
+    check_fields(where, raw, ROUTE_FIELDS, ROUTE_FIELDS)
+    length = check_number(f"{where}.length_m", raw["length_m"], 0.0, open_lo=True, unit="m")
+    name = raw["biome"]
+    if not (isinstance(name, str | PurePath) and str(name) in biomes):
+        biomes[str(name)] = check_biome(f"{where}.biome", name)
+    return Segment(str(name), length)
+
+
+def parse_route(options: Mapping, default_biome: str, default_m: float, corridor_m: float) -> tuple[Segment, ...]:
+    """The route of ``reset`` options, ``route`` (a list of ``{"biome", "length_m"}``) or ``biome``, checked
+    against the world limits (``sim/world/limits.py``) before anything is built."""
     if "route" in options and "biome" in options:
-        raise ValueError("reset options: give 'biome' or 'route', not both")
-    raw = options.get("route", [{"biome": options.get("biome", default_biome), "length_m": default_m}])
-    if not isinstance(raw, list | tuple) or not raw:
-        raise ValueError(f"reset options: 'route' must be a non-empty list of segments, got {raw!r}")
-    segments = []
-    for i, seg in enumerate(raw):
-        if not isinstance(seg, dict) or set(seg) != {"biome", "length_m"}:
-            raise ValueError(f"reset options: route[{i}] must be {{'biome': NAME, 'length_m': METRES}}, got {seg!r}")
-        load_biome(seg["biome"])
-        segments.append(Segment(str(seg["biome"]), float(seg["length_m"])))
-    return tuple(segments)
+        raise ValueError("give 'biome' or 'route', not both")
+    biomes: dict[str, Biome] = {}
+    if "route" in options:
+        raw = options["route"]
+        if not isinstance(raw, list | tuple) or not 1 <= len(raw) <= MAX_SEGMENTS:
+            raise ValueError(f"route: must be a list of 1 to {MAX_SEGMENTS} segments, got {show(raw)}")
+        segments = tuple(_segment(i, seg, biomes) for i, seg in enumerate(raw))
+    else:
+        name = options.get("biome", default_biome)
+        biomes[str(name)] = check_biome("biome", name)
+        segments = (Segment(str(name), default_m),)
+    check_world_size(RouteSpec(segments=segments), biomes, corridor_m)
+    return segments
+
+
+def parse_options(options: Any, default_biome: str, default_m: float,
+                  corridor_m: float) -> tuple[tuple[Segment, ...], list[dict]]:
+    """The route and the fault specs that ``reset`` options ask for, all checked and nothing built; a bad
+    option is a one-line ValueError (``WorldSizeError`` or ``BiomeError`` where it applies) starting
+    ``reset options:``."""
+    try:
+        if options is None:
+            options = {}
+        if not isinstance(options, Mapping):
+            raise ValueError(f"must be a dict with keys {', '.join(OPTION_KEYS)}, got {type(options).__name__}")
+        unknown = [show(k) for k in options if k not in OPTION_KEYS]
+        if unknown:
+            raise ValueError(f"unknown key {', '.join(unknown)} (known: {', '.join(OPTION_KEYS)})")
+        segments = parse_route(options, default_biome, default_m, corridor_m)
+        faults = options.get("faults", [])
+        FaultSchedule.from_specs(faults)  # checks each fault and their overlaps; reset builds the seeded one
+        return segments, [dict(f) for f in faults]
+    except ValueError as exc:
+        kind = type(exc) if type(exc) in (WorldSizeError, BiomeError) else ValueError
+        raise kind(f"reset options: {exc}") from None
+
+
+def check_action(action: Any) -> np.ndarray:
+    """``action`` as a (2,) float64 [steer, throttle]; a one-line ValueError saying what is wrong with it."""
+    try:
+        arr = np.asarray(action)
+    except (TypeError, ValueError):  # ragged nesting and the like
+        arr = None
+    if arr is None or arr.dtype.kind not in "iuf":
+        raise ValueError(f"action must be an array of 2 numbers [steer, throttle], got {type(action).__name__} "
+                         f"{show(action)}")
+    if arr.shape != (2,):
+        raise ValueError(f"action must have shape (2,) [steer, throttle], got shape {arr.shape}")
+    arr = arr.astype(np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"action must be finite, got {arr}")
+    return arr
+
+
+def check_arguments(**args: Any) -> dict[str, Any]:
+    """The constructor's sizing arguments checked and normalised to int, float and bool; a one-line
+    ValueError naming the first bad one (``WorldSizeError`` when the route would not fit the limits)."""
+    out = {name: check_int(name, args[name], 16, MAX_SIZE_PX, "pixels") for name in ("width", "height")}
+    out["control_hz"] = check_number("control_hz", args["control_hz"], MIN_CONTROL_HZ, MAX_CONTROL_HZ, unit="Hz")
+    out["time_limit_s"] = check_number("time_limit_s", args["time_limit_s"], 0.0, MAX_TIME_LIMIT_S, open_lo=True,
+                                       unit="s")
+    out["corridor_m"] = check_number("corridor_m", args["corridor_m"], *CORRIDOR_RANGE_M, unit="m")
+    out |= {name: check_number(name, args[name]) for name in ("progress_weight", "cost_weight", "crash_penalty")}
+    out |= {name: check_flag(name, args[name]) for name in ("camera", "lidar", "truth")}
+    seed = args["world_seed"]
+    out["world_seed"] = None if seed is None else check_int("world_seed", seed, 0, 2**32 - 1)
+    out["route_m"] = check_number("route_m", args["route_m"], 0.0, open_lo=True, unit="m")
+    check_route_length([out["route_m"]], what="route_m")
+    biome = check_biome("biome", args["biome"])
+    try:
+        route = RouteSpec(segments=(Segment(str(args["biome"]), out["route_m"]),))
+        check_world_size(route, {str(args["biome"]): biome}, out["corridor_m"])
+    except WorldSizeError as exc:
+        raise WorldSizeError(f"route_m over biome {show(str(args['biome']))}: {exc}") from None
+    return out | {"biome": str(args["biome"])}
 
 
 class OffroadDriveEnv(gym.Env):
@@ -91,15 +220,21 @@ class OffroadDriveEnv(gym.Env):
                  time_limit_s: float = 60.0, progress_weight: float = 1.0, cost_weight: float = 1.0,
                  crash_penalty: float = 100.0, world_seed: int | None = None, corridor_m: float = 70.0,
                  render_mode: str | None = None) -> None:
+        """Checks every argument first (``check_arguments``): a bad one is a one-line ValueError naming it."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if width < 16 or height < 16 or control_hz <= 0 or time_limit_s <= 0 or route_m <= 0:
-            raise ValueError("width and height must be at least 16 pixels; control_hz, time_limit_s, route_m > 0")
-        load_biome(biome)
-        self.biome, self.route_m, self.world_seed, self.corridor_m = biome, route_m, world_seed, corridor_m
-        self.use_camera, self.use_lidar, self.use_truth = camera, lidar, truth and camera
-        self.time_limit_s, self.render_mode = time_limit_s, render_mode
-        self.progress_weight, self.cost_weight, self.crash_penalty = progress_weight, cost_weight, crash_penalty
+            raise ValueError(f"render_mode: must be one of {self.metadata['render_modes']} or None, "
+                             f"got {show(render_mode)}")
+        a = check_arguments(biome=biome, route_m=route_m, width=width, height=height, camera=camera, lidar=lidar,
+                            truth=truth, control_hz=control_hz, time_limit_s=time_limit_s,
+                            progress_weight=progress_weight, cost_weight=cost_weight, crash_penalty=crash_penalty,
+                            world_seed=world_seed, corridor_m=corridor_m)
+        width, height, camera, lidar, control_hz = a["width"], a["height"], a["camera"], a["lidar"], a["control_hz"]
+        self.biome, self.route_m, self.world_seed, self.corridor_m = (a["biome"], a["route_m"], a["world_seed"],
+                                                                      a["corridor_m"])
+        self.use_camera, self.use_lidar, self.use_truth = camera, lidar, a["truth"] and camera
+        self.time_limit_s, self.render_mode = a["time_limit_s"], render_mode
+        self.progress_weight, self.cost_weight, self.crash_penalty = (a["progress_weight"], a["cost_weight"],
+                                                                      a["crash_penalty"])
         self.metadata = dict(self.metadata, render_fps=control_hz)
         self.camera_spec = CameraSpec.for_output(width, height)
         self.drive_spec = DriveSpec(camera_hz=control_hz, camera=self.camera_spec if camera else None,
@@ -121,17 +256,20 @@ class OffroadDriveEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
         """A new episode at the trail's start. Options: ``biome`` or ``route`` (list of ``{"biome",
-        "length_m"}``), ``faults`` (list of scenario-style fault dicts: ``type``, ``start_s``, ``end_s``, ...)."""
+        "length_m"}``), ``faults`` (list of scenario-style fault dicts: ``type``, ``start_s``, ``end_s``, ...).
+
+        ``seed`` and every option are checked before anything changes: a bad one is a one-line ValueError
+        (``reset options: ...``) and leaves the environment as it was, so the previous episode, if any, may
+        go on stepping. Only a failure while building a new world (after the old one is closed) leaves no
+        episode: ``step`` then asks for ``reset()``."""
+        if seed is not None:
+            seed = check_int("reset seed", seed, 0, None)
+        segments, fault_specs = parse_options(options, self.biome, self.route_m, self.corridor_m)
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"biome", "route", "faults"}
-        if unknown:
-            raise ValueError(f"reset options: unknown key(s) {sorted(unknown)}; known: biome, route, faults")
-        segments = parse_route(options, self.biome, self.route_m)
         world_seed = self.world_seed if self.world_seed is not None else int(self.np_random.integers(2**31))
         sensor_seed = int(self.np_random.integers(2**31))
         self._build(segments, world_seed, sensor_seed)
-        self.faults = FaultSchedule.from_specs(list(options.get("faults", [])), seed=sensor_seed)
+        self.faults = FaultSchedule.from_specs(fault_specs, seed=sensor_seed)
         self._lidar_image = np.zeros((vlp32c.N_LASERS, LIDAR_COLUMNS), np.float32)
         self._last_s = self._route_s()
         sim = self.drive.sim
@@ -155,12 +293,10 @@ class OffroadDriveEnv(gym.Env):
         self._world_key = key
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
+        """Apply ``action`` (steer, throttle) for one control period (``1 / control_hz`` s)."""
         if self.drive is None:
             raise RuntimeError("call reset() before step()")
-        action = np.asarray(action, np.float64).reshape(-1)
-        if action.shape != (2,) or not np.all(np.isfinite(action)):
-            raise ValueError(f"Action dimension mismatch. Expected (2,) finite [steer, throttle], found {action}")
-        steer, effort = np.clip(action, -1.0, 1.0)
+        steer, effort = np.clip(check_action(action), -1.0, 1.0)
         command = (float(steer) * self.max_curvature_per_m, float(effort))
         for _ in range(self.steps_per_action):
             self._consume(self.drive.step(command))

@@ -5,7 +5,9 @@ draw comes from a generator seeded from the scenario seed, one stream per sensor
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -13,11 +15,41 @@ from sim.faults.camera import CAMERA_FAULTS, CameraFault
 from sim.faults.lidar import LIDAR_FAULTS, LidarFault, ScanDelay
 from sim.faults.odometry import ODOMETRY_FAULTS, OdometryFault
 from sim.faults.window import FaultWindow
+from sim.inputs import check_fields, check_number, show
 from sim.sensors.camera import CameraFrame
 from sim.sensors.lidar import LidarScan
 from sim.sensors.odometry import OdometrySample
 
 FAULT_TYPES = {**CAMERA_FAULTS, **LIDAR_FAULTS, **ODOMETRY_FAULTS}
+FAULT_FIELDS = ("type", "start_s", "end_s", "severity", "delay_s")
+"""What a fault spec may hold; the first three are required, ``delay_s`` is for ``scan_delay`` only."""
+MAX_DELAY_S = 10.0
+"""Longest ``scan_delay`` (s), as in the scenario schema."""
+MAX_FAULTS = 256
+"""Most faults one schedule may hold (overlaps are checked pairwise)."""
+
+
+def validate_fault_spec(spec: Any, where: str = "fault") -> dict[str, Any]:
+    """A fault spec (``type``, ``start_s``, ``end_s`` in simulated seconds, optional ``severity`` in [0, 1]
+    and, for ``scan_delay``, ``delay_s`` in [0, 10] s) checked and with float values; a one-line
+    ValueError naming ``where`` and the field otherwise."""
+    if not isinstance(spec, Mapping):
+        raise ValueError(f"{where}: must be a dict with {', '.join(FAULT_FIELDS)}, got {show(spec)}")
+    check_fields(where, spec, FAULT_FIELDS, FAULT_FIELDS[:3])
+    kind = spec["type"]
+    if not isinstance(kind, str) or kind not in FAULT_TYPES:
+        raise ValueError(f"{where}.type: unknown fault type {show(kind)} (known: {', '.join(sorted(FAULT_TYPES))})")
+    out = {"type": kind, "start_s": check_number(f"{where}.start_s", spec["start_s"], 0.0, unit="s")}
+    out["end_s"] = check_number(f"{where}.end_s", spec["end_s"], 0.0, unit="s")
+    if out["end_s"] <= out["start_s"]:
+        raise ValueError(f"{where}.end_s: must be after start_s ({out['start_s']:g} s), got {out['end_s']:g}")
+    if "severity" in spec:
+        out["severity"] = check_number(f"{where}.severity", spec["severity"], 0.0, 1.0)
+    if "delay_s" in spec and kind != "scan_delay":
+        raise ValueError(f"{where}.delay_s: applies to scan_delay only, not {kind}")
+    if spec.get("delay_s") is not None:
+        out["delay_s"] = check_number(f"{where}.delay_s", spec["delay_s"], 0.0, MAX_DELAY_S, unit="s")
+    return out
 
 
 def sensor_of(kind: str) -> str:
@@ -58,13 +90,21 @@ class FaultSchedule:
 
     @classmethod
     def from_specs(cls, specs: list[dict], seed: int = 0, allow_overlap: bool = False) -> FaultSchedule:
-        """From dicts with ``type``, ``start_s``, ``end_s`` and optional ``severity`` / ``delay_s``."""
+        """From dicts with ``type``, ``start_s``, ``end_s`` and optional ``severity`` / ``delay_s``; each is
+        checked first (``validate_fault_spec``), so a bad one is a ValueError naming ``faults[i]``."""
+        if not isinstance(specs, list | tuple):
+            raise ValueError(f"faults: must be a list of fault dicts, got {type(specs).__name__} {show(specs)}")
+        if len(specs) > MAX_FAULTS:
+            raise ValueError(f"faults: at most {MAX_FAULTS} faults, got {len(specs)}")
         out = {"camera": [], "lidar": [], "odometry": []}
-        for spec in specs:
-            spec = dict(spec)
-            kind = spec.pop("type")
-            out[sensor_of(kind)].append(make_fault(kind, **spec))
-        return cls(**out, seed=seed, allow_overlap=allow_overlap)
+        for i, spec in enumerate(specs):
+            clean = validate_fault_spec(spec, f"faults[{i}]")
+            kind = clean.pop("type")
+            out[sensor_of(kind)].append(make_fault(kind, **clean))
+        try:
+            return cls(**out, seed=seed, allow_overlap=allow_overlap)
+        except ValueError as exc:
+            raise ValueError(f"faults: {exc}") from None
 
     def windows(self) -> list[tuple[str, FaultWindow]]:
         """(type name, window) of every fault, by start time."""

@@ -4,10 +4,16 @@ Intrinsics follow MuJoCo's vertical field of view with square native pixels and 
 image centre; pixel (u, v) spans [u, u+1) x [v, v+1), so its centre is at (u+0.5, v+0.5) (Open3D's
 ``create_rays_pinhole`` convention). The resize scales x and y separately (0.5 and 0.512 by default), and K
 with them.
+
+Renderers hold an OpenGL context: ``Camera.close`` frees it, and so does an exit hook for every camera still
+open when the interpreter ends (MuJoCo's own ``Renderer.__del__`` would run during module teardown, when its
+OSMesa bindings are gone, and print a traceback).
 """
 
 from __future__ import annotations
 
+import atexit
+import weakref
 from dataclasses import dataclass
 
 import cv2
@@ -57,12 +63,34 @@ def intrinsics(fovy_deg: float, native_w: int, native_h: int, out_w: int, out_h:
     return np.array([[f * sx, 0, native_w / 2 * sx], [0, f * sy, native_h / 2 * sy], [0, 0, 1.0]])
 
 
+_OPEN_CAMERAS: weakref.WeakSet[Camera] = weakref.WeakSet()
+"""Cameras whose renderer is not closed yet, closed at exit (weak: a dropped camera frees itself)."""
+_exit_hook_registered = False
+
+
+def _close_open_cameras() -> None:
+    """Free every renderer still open while the GL bindings it needs are alive (atexit runs before teardown)."""
+    for camera in list(_OPEN_CAMERAS):
+        camera.close()
+
+
+def _track(camera: Camera) -> None:
+    """Close ``camera`` at exit unless closed before. The hook is registered after the first renderer exists,
+    so it runs before any exit hook of the GL backend that renderer started (EGL terminates its display)."""
+    global _exit_hook_registered
+    if not _exit_hook_registered:
+        atexit.register(_close_open_cameras)
+        _exit_hook_registered = True
+    _OPEN_CAMERAS.add(camera)
+
+
 class Camera:
     """Renders the vehicle's front camera; only terrain tiles near and ahead of it are drawn."""
 
     def __init__(self, sim: Simulator, spec: CameraSpec = CameraSpec()) -> None:
         self.sim, self.spec = sim, spec
         self.renderer = mujoco.Renderer(sim.model, spec.native_height, spec.native_width)
+        _track(self)
         self.option = mujoco.MjvOption()
         self.option.geomgroup[HIDDEN_GROUP] = 0
         self.option.geomgroup[3] = 0
@@ -93,4 +121,6 @@ class Camera:
         return CameraFrame(self.sim.time, img, self.K.copy(), T)
 
     def close(self) -> None:
+        """Free the renderer's GL context; closing twice is harmless."""
         self.renderer.close()
+        _OPEN_CAMERAS.discard(self)
