@@ -16,7 +16,8 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 
 def _preview(args: argparse.Namespace) -> int:
-    _check_biomes(args.biome)
+    for b in args.biome:
+        _drive_world(b, args.seconds, args.seed, f"--biome {b} for --seconds {args.seconds:g}")
     check_output_dir(Path(args.out), args.overwrite)
     from scenarios.preview import run_preview
 
@@ -32,7 +33,9 @@ def _preview(args: argparse.Namespace) -> int:
 
 
 def _labels(args: argparse.Namespace) -> int:
-    _check_biomes(args.biome)
+    for b in args.biome:  # the route of scenarios.label_figure.labels_route (not imported here: it loads torch)
+        _drive_world(b, args.seconds, args.seed, f"--biome {b} for --seconds {args.seconds:g}", speed_mps=16.0,
+                     margin=1.0)
     check_output_dir(Path(args.out), args.overwrite)
     from scenarios.label_figure import run_labels
 
@@ -45,14 +48,6 @@ def _labels(args: argparse.Namespace) -> int:
     _publish_dir(Path(args.out), write)
     print(f"labels: wrote {args.out}", flush=True)
     return 0
-
-
-def _check_biomes(biomes: list[str]) -> None:
-    """Every ``--biome`` loads (a bundled name or a valid biome file), before any work."""
-    from sim.world.biome import load_biome
-
-    for b in biomes:
-        load_biome(b)
 
 
 def _publish_dir(out: Path, write) -> None:
@@ -119,6 +114,7 @@ def _distances(args: argparse.Namespace) -> int:
         out = {"window_frames": args.window, "cd_new": cfg.cd_new, "cd_lidar": cfg.cd_lidar,
                "frames": {n: len(e) for n, e in embeddings.items()},
                "distances": {q: {b: s.as_dict() for b, s in row.items()} for q, row in table.items()}}
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(out, indent=1))
         print(f"distances: wrote {args.json}")
     return 0
@@ -158,8 +154,8 @@ def _tables(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace) -> int:
-    _check_biomes([args.biome])
-    _check_drive_seconds(args.seconds, args.speed)
+    route = _drive_world(args.biome, args.seconds, args.seed,
+                         f"--seconds {args.seconds:g} at --speed {args.speed:g} m/s", speed_mps=args.speed)
     check_output_dir(Path(args.out), args.overwrite)
     from tqdm import tqdm
 
@@ -167,10 +163,9 @@ def _record(args: argparse.Namespace) -> int:
     from sim.recording import record_drive
     from sim.sensors.camera import CameraSpec
     from sim.vehicle.driver import DriverSpec
-    from sim.world.route import drive_route
     from sim.world.world import World, WorldSpec
 
-    world = World(WorldSpec(route=drive_route(args.biome, args.seconds, args.speed), seed=args.seed))
+    world = World(WorldSpec(route=route, seed=args.seed))
     camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
                      truth=not args.no_truth, seed=args.seed)
@@ -188,15 +183,21 @@ def _record(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_drive_seconds(seconds: float, speed_mps: float) -> None:
-    """``--seconds`` of driving at ``--speed`` must fit the longest route a world may have."""
-    from sim.world.limits import MAX_ROUTE_M
-    from sim.world.route import max_drive_seconds
+def _drive_world(biome: str, seconds: float, seed: int, flags: str, **route_args):
+    """The route a command drives (``drive_route`` of ``biome`` for ``seconds``), after checking that its
+    world fits the limits of a world a camera draws; the error names the ``flags`` that sized it."""
+    from sim.world.biome import load_biome
+    from sim.world.limits import WorldSizeError
+    from sim.world.route import drive_route
+    from sim.world.terrain_spec import TerrainSpec
+    from sim.world.world_size import check_world_size
 
-    limit = max_drive_seconds(speed_mps)
-    if seconds > limit:
-        raise ValueError(f"--seconds {seconds:g} at --speed {speed_mps:g} m/s needs more route than the "
-                         f"{MAX_ROUTE_M:.0f} m a world may have: at most {limit:.0f} s at this speed")
+    try:
+        route = drive_route(biome, seconds, **route_args)
+        check_world_size(route, TerrainSpec(), seed, {biome: load_biome(biome)})
+    except WorldSizeError as exc:
+        raise ValueError(f"{flags}: {exc}") from None
+    return route
 
 
 def _gate(args: argparse.Namespace) -> int:
@@ -287,6 +288,9 @@ def _gate_inject(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     if args.json:
         check_output_file(Path(args.json), args.overwrite)
+        if args.what == "loop":  # its memory trace so far is kept beside the figures
+            json_path = Path(args.json)
+            check_output_file(json_path.with_name(json_path.stem + ".partial.json"), args.overwrite)
     from scenarios.bench import run_bench
 
     return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
@@ -322,8 +326,8 @@ def _number(kind: type, lo: float, hi: float, lo_open: bool = False):
 SEED = _number(int, 0, 2**32 - 1)
 PIXELS = _number(int, 64, 2048)
 COUNT = _number(int, 1, 10_000)
-PREVIEW_SECONDS = _number(float, 0, 480, lo_open=True)
-"""preview and labels drive at ~12 m/s: 480 s keeps their route within the world limit (sim/world/limits.py)."""
+PREVIEW_SECONDS = _number(float, 0, 600, lo_open=True)
+"""preview and labels drive at ~12 m/s; the world their route lays is checked against its limits too."""
 
 
 def _outputs(p: argparse.ArgumentParser, default: str | None, what: str, required: bool = False) -> None:
@@ -340,14 +344,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("preview", help="drive a biome and write a contact sheet PNG")
     p.add_argument("--biome", action="append", required=True,
                    help="bundled biome name (forest, hill) or a biome YAML path; repeat for several")
-    p.add_argument("--seconds", type=PREVIEW_SECONDS, default=20.0, help="simulated seconds to drive (at most 480)")
+    p.add_argument("--seconds", type=PREVIEW_SECONDS, default=20.0,
+                   help="simulated seconds to drive (at most 600; the world must fit its limits)")
     _outputs(p, "out/preview", "output directory")
     p.add_argument("--seed", type=SEED, default=0)
     p.set_defaults(func=_preview)
     lab = sub.add_parser("labels", help="run ALTER's near-to-far labelling on a drive; write Fig. 3 and scores")
     lab.add_argument("--biome", action="append", required=True, help="bundled biome name or YAML path")
     lab.add_argument("--seconds", type=PREVIEW_SECONDS, default=30.0,
-                     help="simulated seconds to drive (at most 480)")
+                     help="simulated seconds to drive (at most 600; the world must fit its limits)")
     _outputs(lab, "out/labels", "output directory")
     lab.add_argument("--seed", type=SEED, default=0)
     lab.set_defaults(func=_labels)

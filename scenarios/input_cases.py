@@ -63,6 +63,11 @@ def _user_dir_kept(work: Path) -> bool:
     return sorted(p.name for p in (work / "mine").iterdir()) == ["thesis.txt"]
 
 
+def _link(work: Path, target: str, name: str = "link") -> str:
+    (work / name).symlink_to(target)
+    return name
+
+
 def _log(work: Path, broken: Callable[[Path], None] | None = None) -> str:
     """A small well-formed sensor log (two poses, frames and sweeps of synthetic data), then ``broken``."""
     d = work / "log"
@@ -148,6 +153,11 @@ CASES: list[Case] = [
     Case("run --out an existing file", lambda w: CLI + ["run", _scenario(w), "--out", _text(w, "f.txt", "x")],
          kept=lambda w: (w / "f.txt").read_text() == "x"),
     Case("run --out /proc/x", lambda w: CLI + ["run", _scenario(w), "--out", "/proc/x"]),
+    Case("run --out a dangling symbolic link", lambda w: CLI + ["run", _scenario(w), "--out", _link(w, "nowhere")]),
+    Case("run --out a link to a user directory --overwrite",
+         lambda w: CLI + ["run", _scenario(w), "--out", _link(w, _user_dir(w)), "--overwrite"], kept=_user_dir_kept),
+    Case("distances --json under a self-looping link", lambda w: CLI + ["distances", _log(w), "--json",
+                                                                          _link(w, "link") + "/x.json"]),
     # 3. the shortest valid run
     Case("a valid 3-frame scenario (runs; report written)", lambda w: CLI + ["run", _scenario(w), "--out", "r",
                                                                               "--quiet"], expect=0,
@@ -156,15 +166,19 @@ CASES: list[Case] = [
     Case("methods: []", lambda w: CLI + ["run", _scenario(w, methods=[])]),
     # 5. sizes
     Case("route length_m: 1e9", lambda w: CLI + ["run", _scenario(w, route__0__length_m=1e9)]),
-    Case("route of 2 x 5 km", lambda w: CLI + ["run", _scenario(w, route=[{"biome": "hill", "length_m": 5000}] * 2)]),
+    Case("route of 2 x 6 km", lambda w: CLI + ["run", _scenario(w, route=[{"biome": "hill", "length_m": 6000}] * 2)]),
     Case("biome density_per_ha: 1.0e6", lambda w: CLI + ["preview", "--biome", _biome(
         w, lambda d: d["trees"].update(density_per_ha=1.0e6))]),
     Case("biome density_per_ha: 1e9 (YAML text)", lambda w: CLI + ["preview", "--biome", _text(
         w, "b.yaml", resolve_biome_path("forest").read_text().replace("density_per_ha: 140.0",
                                                                       "density_per_ha: 1e9"))]),
-    Case("dense biome (900/ha) over 3 km", lambda w: CLI + ["run", _scenario(w, route__0__biome=_biome(
+    Case("route of 3 km (more tiles than MuJoCo's renderer takes)",
+         lambda w: CLI + ["run", _scenario(w, route__0__length_m=3000.0)]),
+    Case("record --seconds 300 (its world too big to render)",
+         lambda w: CLI + ["record", "--biome", "hill", "--seconds", "300", "--out", "x"]),
+    Case("dense biome (900/ha) over 1.5 km", lambda w: CLI + ["run", _scenario(w, route__0__biome=_biome(
         w, lambda d: (d["trees"].update(density_per_ha=900.0), d["bushes"].update(density_per_ha=900.0))),
-        route__0__length_m=3000.0)]),
+        route__0__length_m=1500.0)]),
     Case("preview --seconds 1e9", lambda w: CLI + ["preview", "--biome", "hill", "--seconds", "1e9"]),
     Case("record --seconds 1000 (route over the limit)", lambda w: CLI + ["record", "--biome", "hill", "--seconds",
                                                                           "1000", "--out", "x"]),

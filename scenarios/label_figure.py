@@ -20,7 +20,7 @@ from scenarios.preview import TRAV_RGB  # noqa: E402
 from sim.drive import Drive, DriveSpec, FrameWithTruth  # noqa: E402
 from sim.sensors.lidar import LidarScan  # noqa: E402
 from sim.sensors.odometry import OdometrySample  # noqa: E402
-from sim.world.route import RouteSpec, Segment  # noqa: E402
+from sim.world.route import RouteSpec, drive_route  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
 
@@ -110,10 +110,14 @@ def _bev(ax, costs, image) -> None:
     ax.legend(loc="upper right", fontsize=7)
 
 
+def labels_route(biome: str, seconds: float) -> RouteSpec:
+    """The route the ``labels`` command drives for ``seconds``: 16 m of trail per second plus 100 m."""
+    return drive_route(biome, seconds, speed_mps=16.0, margin=1.0)
+
+
 def run_labels(biome: str, out_dir: Path, seconds: float = 30.0, seed: int = 0) -> Path:
     """The ``labels`` command: one biome, ``seconds`` of driving, figure and scores in ``out_dir``."""
-    world = World(WorldSpec(route=RouteSpec(segments=(Segment(biome, max(300.0, seconds * 16 + 100)),)),
-                            seed=seed))
+    world = World(WorldSpec(route=labels_route(biome, seconds), seed=seed))
     result = label_drive(world, seconds, seed=seed, progress=True)
     if not result["examples"]:
         raise RuntimeError(f"no frame was labelled in {seconds} s: drive longer than the 5 s label delay")

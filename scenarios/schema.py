@@ -4,6 +4,7 @@ field and what is wrong (``ScenarioError``); nothing is written before a file ha
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Literal
 
@@ -12,8 +13,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from alter.config import CostConfig, LabelConfig
 from sim.faults.kinds import FAULT_SENSORS, fault_sensor
 from sim.world.biome import BiomeError, load_biome
-from sim.world.limits import MAX_ROUTE_M, WorldSizeError, check_objects, check_route_length, total_density
+from sim.world.limits import MAX_ROUTE_M, WorldSizeError
+from sim.world.route import RouteSpec, Segment
 from sim.world.terrain_spec import TerrainSpec
+from sim.world.world_size import check_world_size
 from sim.yaml_file import YamlFileError, first_problem, read_yaml
 
 METHODS = ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels")
@@ -196,12 +199,18 @@ class Scenario(Strict):
             raise ValueError("methods: a method is listed twice")
         return self
 
+    @property
+    def world_seed(self) -> int:
+        """The world's seed: stable in the scenario seed and the route's (biome, sequence) pairs."""
+        key = f"{self.seed}|" + "|".join(f"{s.biome}:{s.sequence}" for s in self.route)
+        return int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
+
     @model_validator(mode="after")
     def _world_size(self) -> Scenario:
-        lengths = [s.length_m for s in self.route]
+        """The world the route lays must fit the limits (sim/world/limits.py), checked before it is built."""
+        route = RouteSpec(segments=tuple(Segment(s.biome, s.length_m) for s in self.route))
         try:
-            check_route_length(lengths)
-            check_objects(lengths, [total_density(load_biome(s.biome)) for s in self.route], TerrainSpec().corridor_m)
+            check_world_size(route, TerrainSpec(), self.world_seed, {s.biome: load_biome(s.biome) for s in self.route})
         except WorldSizeError as exc:
             raise ValueError(str(exc)) from None
         return self

@@ -5,7 +5,6 @@ the drive's sensors."""
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 
 from alter.config import AlterLabelConfig
 from scenarios.schema import Scenario
@@ -18,15 +17,9 @@ from sim.world.route import RouteSpec, Segment
 from sim.world.world import World, WorldSpec
 
 
-def world_seed(sc: Scenario) -> int:
-    """A stable seed from the scenario seed and the route's (biome, sequence) pairs."""
-    key = f"{sc.seed}|" + "|".join(f"{s.biome}:{s.sequence}" for s in sc.route)
-    return int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
-
-
 def world_for(sc: Scenario) -> World:
     route = RouteSpec(segments=tuple(Segment(s.biome, s.length_m) for s in sc.route))
-    return World(WorldSpec(route=route, seed=world_seed(sc)))
+    return World(WorldSpec(route=route, seed=sc.world_seed))
 
 
 def drive_spec_for(sc: Scenario, truth: bool = True) -> DriveSpec:

@@ -25,7 +25,7 @@ def is_ours(path: Path) -> bool:
 
 def _nearest_existing(path: Path) -> Path:
     p = path.absolute()
-    while not p.exists():
+    while not (p.exists() or p.is_symlink()):  # a dangling or looping link stops the walk (and is refused)
         p = p.parent
     return p
 
@@ -52,9 +52,11 @@ def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", r
     one above it, or one in a place that cannot be written."""
     path = Path(path)
     try:
-        exists, is_dir = path.exists(), path.is_dir()
+        exists, is_dir, is_link = path.exists(), path.is_dir(), path.is_symlink()
     except OSError as exc:  # e.g. a name too long for the file system
         raise OutputError(f"{flag} {str(path)[:160]}: unusable path ({exc.strerror or exc})") from None
+    if is_link:
+        raise OutputError(f"{flag} {path}: is a symbolic link; name the directory itself")
     if exists and not is_dir:
         raise OutputError(f"{flag} {path}: exists and is not a directory")
     if exists and _contains_cwd(path):
@@ -75,9 +77,11 @@ def check_output_file(path: Path, overwrite: bool = False, flag: str = "--json")
     where nothing can be written."""
     path = Path(path)
     try:
-        exists, is_file = path.exists(), path.is_file()
+        exists, is_file, is_link = path.exists(), path.is_file(), path.is_symlink()
     except OSError as exc:
         raise OutputError(f"{flag} {str(path)[:160]}: unusable path ({exc.strerror or exc})") from None
+    if is_link:
+        raise OutputError(f"{flag} {path}: is a symbolic link; name the file itself")
     if exists and not is_file:
         raise OutputError(f"{flag} {path}: exists and is not a file")
     if exists and not overwrite:

@@ -79,11 +79,13 @@ def test_stages_on_another_thread_are_kept_apart():
 
 def test_a_longer_drive_stretches_route_and_windows():
     base = loop_scenario("forest_seq1", None)
-    long = loop_scenario("forest_seq1", 4 * base.seconds)
+    long = loop_scenario("forest_seq1", 1.5 * base.seconds)  # longer at 12 m/s: more tiles than MuJoCo renders
     assert base.methods == ["alter"] and long.methods == ["alter"]
-    assert math.isclose(long.seconds, 4 * base.seconds)
+    assert math.isclose(long.seconds, 1.5 * base.seconds)
     assert math.isclose(sum(s.length_m for s in long.route), long.seconds * long.speed_mps)
-    assert math.isclose(long.evaluation[0].end_s, 4 * base.evaluation[0].end_s)
+    assert math.isclose(long.evaluation[0].end_s, 1.5 * base.evaluation[0].end_s)
+    with pytest.raises(ScenarioError, match="terrain tiles"):
+        loop_scenario("forest_seq1", 4 * base.seconds)
     slow = loop_scenario("forest_seq1", 600.0, speed_mps=3.0)
     assert slow.speed_mps == 3.0 and math.isclose(sum(s.length_m for s in slow.route), 1800.0)
 

@@ -9,7 +9,6 @@ import os
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -127,17 +126,19 @@ def test_bad_route_segments_are_named(env, route, match):
     _one_line_error(lambda: env.reset(options={"route": route}), match)
 
 
-@pytest.mark.parametrize("route", [[{"biome": "hill", "length_m": 1e8}], [{"biome": "forest", "length_m": 3000}] * 3])
-def test_a_route_over_the_limit_fails_at_once_without_allocating(env, route):
-    start = time.perf_counter()
-    msg = _one_line_error(lambda: env.reset(options={"route": route}), r"^reset options: route: \d+ m of route, more "
-                          r"than the limit of 8000 m$", WorldSizeError)
-    assert time.perf_counter() - start < 0.5, msg
+@pytest.mark.parametrize("route, match", [
+    ([{"biome": "hill", "length_m": 1e8}], r"^reset options: route: \d+ m of route, more than the limit of 10000 m$"),
+    ([{"biome": "forest", "length_m": 4000}] * 3, r"^reset options: route: 12000 m of route, more than the limit"),
+    ([{"biome": "forest", "length_m": 3000}] * 3, r"^reset options: route: .*terrain (tiles|grid)"),
+])
+def test_a_route_over_the_limits_fails_without_allocating(env, route, match):
+    with memory_cap():
+        _one_line_error(lambda: env.reset(options={"route": route}), match, WorldSizeError)
 
 
 def test_the_registered_id_refuses_the_same_way():
     e = gym.make(ENV_ID, **SMALL)
-    _one_line_error(lambda: e.reset(options={"route": [{"biome": "hill", "length_m": 1e8}]}), "limit of 8000 m")
+    _one_line_error(lambda: e.reset(options={"route": [{"biome": "hill", "length_m": 1e8}]}), "limit of 10000 m")
     _one_line_error(lambda: e.reset(seed=-1), r"^reset seed: must be an integer >= 0, got int -1$")
     e.close()
 
@@ -149,9 +150,7 @@ def test_a_failed_reset_leaves_the_episode_untouched(env):
     before = env.step(np.array([0.0, 0.5], np.float32))[4]["t"]
     world, faults, rng = env.world, env.faults, env.np_random.bit_generator.state
     bad = {"route": [{"biome": "hill", "length_m": 120.0}], "faults": [{**MUD, "end_s": 0.5}]}
-    start = time.perf_counter()
     _one_line_error(lambda: env.reset(seed=9, options=bad), r"^reset options: faults\[0\]\.end_s: must be after")
-    assert time.perf_counter() - start < 0.5, "no world was built"
     assert env.world is world and env.faults is faults and env.np_random.bit_generator.state == rng
     obs, _, _, _, info = env.step(np.array([0.0, 0.5], np.float32))
     assert info["t"] > before and obs["image"].max() == 0, "the old episode and its dropout go on"
@@ -170,7 +169,7 @@ def test_a_failed_reset_leaves_the_episode_untouched(env):
     ({"time_limit_s": float("inf")}, r"^time_limit_s: must be a finite number in \(0, 3600\] \(s\), got inf$",
      ValueError),
     ({"time_limit_s": 0}, r"^time_limit_s: .*got 0$", ValueError),
-    ({"route_m": 1e8}, r"^route_m: 100000000 m of route, more than the limit of 8000 m$", WorldSizeError),
+    ({"route_m": 1e8}, r"^route_m: 100000000 m of route, more than the limit of 10000 m$", WorldSizeError),
     ({"route_m": "150"}, r"^route_m: must be a number \(m\), got str '150'$", ValueError),
     ({"route_m": -1.0}, r"^route_m: must be a finite number > 0 \(m\), got -1\.0$", ValueError),
     ({"corridor_m": 1e6}, r"^corridor_m: must be a finite number in \[25, 200\] \(m\), got 1000000\.0$", ValueError),

@@ -13,7 +13,10 @@ from hypothesis import strategies as st
 
 from scenarios.cli import main
 from sim.world.biome import BiomeError, load_biome, resolve_biome_path
-from sim.world.limits import check_objects, total_density
+from sim.world.limits import WorldSizeError, total_density
+from sim.world.route import RouteSpec, Segment
+from sim.world.terrain_spec import TerrainSpec
+from sim.world.world_size import check_world_size
 from tests.memory_cap import memory_cap
 
 FOREST = yaml.safe_load(resolve_biome_path("forest").read_text())
@@ -59,7 +62,11 @@ def test_mutated_biome_files_load_or_fail_on_one_line(tmp_path, path, value, dro
             return
         density = total_density(biome)
         assert math.isfinite(density) and 0 <= density <= 4000
-        check_objects([300.0], [density], 130.0)  # a short route of any valid biome fits the limits
+        route = RouteSpec(segments=(Segment(str(file), 300.0),))
+        try:  # a valid biome's world is sized (and maybe refused) without building anything
+            check_world_size(route, TerrainSpec(), 0, {str(file): biome})
+        except WorldSizeError as exc:
+            assert "objects" in str(exc) and "\n" not in str(exc)
 
 
 @ONE_LINE

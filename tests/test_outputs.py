@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import time
 from pathlib import Path
 
 import pytest
@@ -55,11 +54,10 @@ def _scenario(tmp_path: Path) -> Path:
 @pytest.mark.parametrize("overwrite", [False, True])
 def test_a_directory_alter_sim_did_not_write_is_never_touched(tmp_path, user_dir, overwrite):
     for argv in _writers(str(user_dir), _scenario(tmp_path)):
-        t0 = time.perf_counter()
         code, err = _cli(argv + (["--overwrite"] if overwrite else []))
         assert code == 2 and err.count("\n") == 1 and str(user_dir) in err, (argv, err)
         assert ("not written by alter-sim" if overwrite else "--overwrite") in err
-        assert time.perf_counter() - t0 < 5.0, f"{argv[0]} refused only after work"
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "tiny.yaml"], "work started (staging made)"
         assert sorted(p.name for p in user_dir.iterdir()) == ["thesis.txt"]
         assert (user_dir / "thesis.txt").read_text() == "years of work"
 

@@ -52,10 +52,11 @@ from sim.sensors.lidar import LidarScan, LidarSpec
 from sim.sensors.odometry import OdometrySample
 from sim.vehicle.contact import HIGH_COST, ground_cost, obstacle_cost
 from sim.world.biome import Biome, BiomeError, bundled_biomes, load_biome
-from sim.world.limits import WorldSizeError, check_route_length, check_world_size
+from sim.world.limits import WorldSizeError, check_biome_count, check_route_length
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain import TerrainSpec
 from sim.world.world import World, WorldSpec
+from sim.world.world_size import check_world_size
 
 STATE_FIELDS = ("x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "vx_mps", "vy_mps", "vz_mps")
 STATE_LIMITS = np.array([1e5] * 3 + [np.pi] * 3 + [100.0] * 3, np.float32)
@@ -144,7 +145,8 @@ def parse_route(options: Mapping, default_biome: str, default_m: float, corridor
         name = options.get("biome", default_biome)
         biomes[str(name)] = check_biome("biome", name)
         segments = (Segment(str(name), default_m),)
-    check_world_size(RouteSpec(segments=segments), biomes, corridor_m)
+    check_route_length(seg.length_m for seg in segments)
+    check_biome_count(len(biomes))  # the rest needs the world's seed: checked as it is built (``_build``)
     return segments
 
 
@@ -202,11 +204,13 @@ def check_arguments(**args: Any) -> dict[str, Any]:
     out["route_m"] = check_number("route_m", args["route_m"], 0.0, open_lo=True, unit="m")
     check_route_length([out["route_m"]], what="route_m")
     biome = check_biome("biome", args["biome"])
-    try:
-        route = RouteSpec(segments=(Segment(str(args["biome"]), out["route_m"]),))
-        check_world_size(route, {str(args["biome"]): biome}, out["corridor_m"])
-    except WorldSizeError as exc:
-        raise WorldSizeError(f"route_m over biome {show(str(args['biome']))}: {exc}") from None
+    if out["world_seed"] is not None:  # else its world is drawn, and checked, at reset
+        try:
+            route = RouteSpec(segments=(Segment(str(args["biome"]), out["route_m"]),))
+            check_world_size(route, TerrainSpec(corridor_m=out["corridor_m"]), out["world_seed"],
+                             {str(args["biome"]): biome}, rendered=out["camera"] or args["render_mode"] is not None)
+        except WorldSizeError as exc:
+            raise WorldSizeError(f"route_m over biome {show(str(args['biome']))}: {exc}") from None
     return out | {"biome": str(args["biome"])}
 
 
@@ -227,7 +231,7 @@ class OffroadDriveEnv(gym.Env):
         a = check_arguments(biome=biome, route_m=route_m, width=width, height=height, camera=camera, lidar=lidar,
                             truth=truth, control_hz=control_hz, time_limit_s=time_limit_s,
                             progress_weight=progress_weight, cost_weight=cost_weight, crash_penalty=crash_penalty,
-                            world_seed=world_seed, corridor_m=corridor_m)
+                            world_seed=world_seed, corridor_m=corridor_m, render_mode=render_mode)
         width, height, camera, lidar, control_hz = a["width"], a["height"], a["camera"], a["lidar"], a["control_hz"]
         self.biome, self.route_m, self.world_seed, self.corridor_m = (a["biome"], a["route_m"], a["world_seed"],
                                                                       a["corridor_m"])
@@ -285,8 +289,14 @@ class OffroadDriveEnv(gym.Env):
             self.drive.spec = spec
             self.drive.reset(sensor_seed)
             return
-        self.close()
         terrain = TerrainSpec(corridor_m=self.corridor_m)
+        try:  # before the old world is closed: a world too big for the limits leaves the episode as it was
+            check_world_size(RouteSpec(segments=segments), terrain, world_seed,
+                             {seg.biome: load_biome(seg.biome) for seg in segments},
+                             rendered=self.use_camera or self.render_mode is not None)
+        except WorldSizeError as exc:
+            raise WorldSizeError(f"reset options: {exc}") from None
+        self.close()
         self.world = World(WorldSpec(route=RouteSpec(segments=segments), terrain=terrain, texture_px=64,
                                      seed=world_seed))
         self.drive = Drive(self.world, spec)

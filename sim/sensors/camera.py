@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from sim.simulator import Simulator
+from sim.world.limits import MAX_MATERIALS, WorldSizeError
 from sim.world.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
 
 
@@ -89,6 +90,9 @@ class Camera:
 
     def __init__(self, sim: Simulator, spec: CameraSpec = CameraSpec()) -> None:
         self.sim, self.spec = sim, spec
+        if sim.model.nmat > MAX_MATERIALS:  # MuJoCo would abort the process making the context
+            raise WorldSizeError(f"the world has {sim.model.nmat} materials, more than MuJoCo's renderer takes "
+                                 f"({MAX_MATERIALS}): shorten the route")
         self.renderer = mujoco.Renderer(sim.model, spec.native_height, spec.native_width)
         _track(self)
         self.option = mujoco.MjvOption()

@@ -1,6 +1,8 @@
 """How big a world may be: every input that sizes one (a scenario's route, a biome's densities, the
 environment's ``reset`` options, ``--seconds`` of a command) is checked against these limits before anything
-is built, so no input can ask for more memory than a machine of this project has (docs/inputs.md)."""
+is built, so that no input asks MuJoCo for more than it takes or a machine of this project for more memory
+than it has (docs/inputs.md). The route length is checked first (free); the rest from the trail and its tile
+grid, which cost milliseconds."""
 
 from __future__ import annotations
 
@@ -8,12 +10,22 @@ from collections.abc import Iterable
 
 import numpy as np
 
-MAX_ROUTE_M = 8000.0
-"""Longest route (metres, all segments together): the terrain grid grows with it, ~0.3 GB per km."""
+MAX_ROUTE_M = 10_000.0
+"""Longest route (metres, all segments together), before the trail is even laid. A camera's world meets
+MuJoCo's material limit first (~2 km at the default corridor)."""
 MAX_DENSITY_PER_HA = 1000.0
 """Densest object kind a biome may ask for (per hectare): a dense young forest."""
+MAX_BIOMES = 16
+"""Most distinct biomes on one route."""
+MAX_MATERIALS = 999
+"""MuJoCo's renderer's limit on materials with a skybox (a world a camera draws): one per terrain tile plus
+MATERIALS_PER_BIOME."""
+MATERIALS_PER_BIOME = 5
+"""Object materials per biome: trunk, crown, bushes, rocks, logs."""
+MAX_GRID_CELLS = 12_000_000
+"""Most heightmap vertices (the trail's bounding box plus the corridor at 1 m): ~150 bytes each."""
 MAX_OBJECTS = 50_000
-"""Most trees, bushes, rocks and logs a world may expect over its route's corridor (~30 kB each)."""
+"""Most trees, bushes, rocks and logs a world may expect over its built tiles (~30 kB each)."""
 OBJECT_KINDS = ("trees", "bushes", "rocks", "logs")
 
 
@@ -33,21 +45,9 @@ def check_route_length(lengths_m: Iterable[float], what: str = "route") -> float
     return total
 
 
-def expected_objects(lengths_m: Iterable[float], densities_per_ha: Iterable[float], corridor_m: float) -> float:
-    """How many objects a route is expected to carry: each segment's length (m) times the corridor on both
-    sides of the trail, times the sum of its biome's densities (per hectare)."""
-    return float(sum(length * 2.0 * corridor_m / 1e4 * density
-                     for length, density in zip(lengths_m, densities_per_ha, strict=True)))
-
-
-def check_objects(lengths_m: list[float], densities_per_ha: list[float], corridor_m: float,
-                  what: str = "route") -> None:
-    """Raise WorldSizeError when the route's biomes would scatter more than MAX_OBJECTS objects."""
-    n = expected_objects(lengths_m, densities_per_ha, corridor_m)
-    if n > MAX_OBJECTS:
-        raise WorldSizeError(f"{what}: its biomes' densities ask for ~{n:,.0f} objects over {sum(lengths_m):.0f} m "
-                             f"of route, more than the limit of {MAX_OBJECTS:,}; shorten the route or lower "
-                             f"density_per_ha")
+def check_biome_count(n_biomes: int, what: str = "route") -> None:
+    if n_biomes > MAX_BIOMES:
+        raise WorldSizeError(f"{what}: {n_biomes} distinct biomes, more than the limit of {MAX_BIOMES}")
 
 
 def total_density(biome) -> float:
@@ -55,10 +55,29 @@ def total_density(biome) -> float:
     return float(sum(getattr(biome, kind).density_per_ha for kind in OBJECT_KINDS))
 
 
-def check_world_size(route, biomes: dict, corridor_m: float) -> None:
-    """Raise WorldSizeError unless a route (``RouteSpec``) over these biomes (name -> ``Biome``) fits the
-    limits; cheap, so callers run it before any building."""
-    lengths = [seg.length_m for seg in route.segments]
-    check_route_length(lengths)
-    densities = [total_density(biomes[seg.biome]) for seg in route.segments]
-    check_objects(lengths, densities, corridor_m)
+def check_grid(n_cells: int, what: str = "route") -> None:
+    """Raise WorldSizeError when the heightmap would exceed MAX_GRID_CELLS (the trail winds: the box it
+    spans, not its length, sets the grid)."""
+    if n_cells > MAX_GRID_CELLS:
+        raise WorldSizeError(f"{what}: the trail winds over a {n_cells:,}-vertex terrain grid, more than the "
+                             f"limit of {MAX_GRID_CELLS:,}; shorten the route")
+
+
+def check_renderable(n_tiles: int, n_biomes: int, length_m: float, what: str = "route") -> None:
+    """Raise WorldSizeError when a world a camera draws would need more materials than MuJoCo's renderer
+    takes (one per terrain tile plus MATERIALS_PER_BIOME per biome)."""
+    materials = n_tiles + MATERIALS_PER_BIOME * n_biomes
+    if materials > MAX_MATERIALS:
+        raise WorldSizeError(f"{what}: {length_m:.0f} m of trail needs {n_tiles} terrain tiles ({materials} "
+                             f"materials), more than MuJoCo's renderer takes ({MAX_MATERIALS}); shorten the route")
+
+
+def check_objects(area_m2: float, biomes: list, what: str = "route") -> None:
+    """Raise WorldSizeError when the biomes' densest kinds over the built area would scatter more than
+    MAX_OBJECTS objects (an upper bound: each kind at its densest biome's density everywhere)."""
+    per_ha = sum(max(getattr(b, kind).density_per_ha for b in biomes) for kind in OBJECT_KINDS)
+    n = per_ha * area_m2 / 1e4
+    if n > MAX_OBJECTS:
+        raise WorldSizeError(f"{what}: its biomes' densities ask for up to ~{n:,.0f} objects over "
+                             f"{area_m2 / 1e4:.0f} ha of terrain, more than the limit of {MAX_OBJECTS:,}; "
+                             f"shorten the route or lower density_per_ha")

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.noise import fbm
-from sim.world.limits import MAX_ROUTE_M, WorldSizeError, check_route_length
+from sim.world.limits import WorldSizeError, check_route_length
 
 
 @dataclass(frozen=True)
@@ -55,12 +55,13 @@ class RouteSpec:
         return int(min(np.searchsorted(ends, s_m, side="right"), len(self.segments) - 1))
 
 
-def drive_route(biome: str, seconds: float, speed_mps: float = 12.0) -> RouteSpec:
-    """A one-biome route (bundled name or YAML path) long enough to drive ``seconds`` at ``speed_mps``."""
+def drive_route(biome: str, seconds: float, speed_mps: float = 12.0, margin: float = 1.3) -> RouteSpec:
+    """A one-biome route (bundled name or YAML path) long enough to drive ``seconds`` at ``speed_mps``
+    (``margin`` times that distance plus 100 m, and at least 300 m)."""
     from sim.world.biome import load_biome
 
     load_biome(biome)  # fail early, naming the bad biome or field
-    return RouteSpec(segments=(Segment(biome, max(300.0, speed_mps * seconds * 1.3 + 100.0)),))
+    return RouteSpec(segments=(Segment(biome, max(300.0, speed_mps * seconds * margin + 100.0)),))
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,3 @@ def build_trail(route: RouteSpec, rng: np.random.Generator, ds: float = 0.5) -> 
     names = tuple(dict.fromkeys(seg.biome for seg in route.segments))
     return Trail(s, xy, heading, kappa, width, _biome_weights(route, s, names), names)
 
-
-def max_drive_seconds(speed_mps: float) -> float:
-    """The longest drive (s) at ``speed_mps`` whose ``drive_route`` stays within the route limit."""
-    return (MAX_ROUTE_M - 100.0) / 1.3 / speed_mps

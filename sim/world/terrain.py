@@ -20,6 +20,7 @@ from sim.world.biome import Biome
 from sim.world.classes import Surface
 from sim.world.route import Trail
 from sim.world.terrain_spec import TerrainSpec as TerrainSpec  # re-exported: where it was
+from sim.world.tiles import tile_grid
 
 
 @dataclass
@@ -168,16 +169,8 @@ def build_terrain(
 ) -> Terrain:
     """Generate the heightmap, grade the trail into it, and classify every cell."""
     spec = TerrainSpec() if spec is None else spec
-    tile_m = spec.cell_m * spec.tile_cells
-    # tile edges are offset from the start line so the straight lead-in does not run along a texture seam
-    lo = np.floor((trail.xy.min(0) - spec.corridor_m) / tile_m) * tile_m - 0.37 * tile_m
-    hi = np.ceil((trail.xy.max(0) + spec.corridor_m) / tile_m) * tile_m
-    ntr, ntc = ((hi - lo) / tile_m).astype(int)[::-1]
-    tcx = lo[0] + (np.arange(ntc) + 0.5) * tile_m
-    tcy = lo[1] + (np.arange(ntr) + 0.5) * tile_m
-    tgx, tgy = np.meshgrid(tcx, tcy)
-    tdist, _ = cKDTree(trail.xy).query(np.stack([tgx.ravel(), tgy.ravel()], 1))
-    tiles = np.argwhere(tdist.reshape(ntr, ntc) < spec.corridor_m)
+    grid = tile_grid(trail.xy, spec)
+    lo, ntr, ntc, tiles = grid.lo, grid.rows, grid.cols, grid.tiles
     ny, nx = ntr * spec.tile_cells + 1, ntc * spec.tile_cells + 1
     x, y = np.meshgrid(lo[0] + np.arange(nx) * spec.cell_m, lo[1] + np.arange(ny) * spec.cell_m)
     dist, idx, lat = _nearest_trail(trail, x, y)

@@ -15,10 +15,10 @@ import open3d as o3d
 
 from sim.world.biome import Biome, load_biome
 from sim.world.classes import Surface
-from sim.world.limits import check_world_size
 from sim.world.objects import ObjectPart, build_objects
-from sim.world.route import RouteSpec, Trail, build_trail
+from sim.world.route import RouteSpec, Trail
 from sim.world.terrain import Terrain, TerrainSpec, build_terrain
+from sim.world.world_size import check_world_size, world_seeds
 
 
 @dataclass(frozen=True)
@@ -134,10 +134,10 @@ class World:
 
     def __init__(self, spec: WorldSpec) -> None:
         self.spec = spec
-        seeds = np.random.SeedSequence(spec.seed).spawn(4)
+        seeds = world_seeds(spec.seed)
         by_name = {seg.biome: load_biome(seg.biome) for seg in spec.route.segments}
-        check_world_size(spec.route, by_name, spec.terrain.corridor_m)  # before anything is built
-        self.trail: Trail = build_trail(spec.route, np.random.default_rng(seeds[0]))
+        # before any building (a camera's renderer has its own limit: checked where a scene is drawn)
+        self.trail: Trail = check_world_size(spec.route, spec.terrain, spec.seed, by_name, rendered=False)
         self.biomes: list[Biome] = [by_name[n] for n in self.trail.biome_names]
         self.terrain: Terrain = build_terrain(self.trail, self.biomes, np.random.default_rng(seeds[1]),
                                               spec.terrain)

@@ -1,0 +1,39 @@
+"""A world's size from its spec alone, before anything is built: the trail is laid (milliseconds) and its tile
+grid counted, then checked against ``sim/world/limits.py``. ``World`` runs this first; validators of inputs
+(scenarios, the environment) run it to refuse a world before work starts."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.world.limits import check_biome_count, check_grid, check_objects, check_renderable, check_route_length
+from sim.world.route import RouteSpec, Trail, build_trail
+from sim.world.terrain_spec import TerrainSpec
+from sim.world.tiles import tile_grid
+
+
+def world_seeds(seed: int) -> list[np.random.SeedSequence]:
+    """The independent streams of a world: trail, terrain, objects, textures."""
+    return np.random.SeedSequence(seed).spawn(4)
+
+
+def world_trail(route: RouteSpec, seed: int) -> Trail:
+    """The trail a world of this route and seed lays."""
+    return build_trail(route, np.random.default_rng(world_seeds(seed)[0]))
+
+
+def check_world_size(route: RouteSpec, terrain: TerrainSpec, seed: int, biomes: dict, rendered: bool = True,
+                     what: str = "route") -> Trail:
+    """The world's trail, after checking that the world fits every limit (``biomes``: name -> Biome of each
+    segment; ``rendered``: a camera will draw it, so MuJoCo's material limit applies too); raises
+    WorldSizeError naming ``what`` otherwise."""
+    length = check_route_length((seg.length_m for seg in route.segments), what)
+    check_biome_count(len(biomes), what)
+    trail = world_trail(route, seed)
+    grid = tile_grid(trail.xy, terrain)
+    check_grid(grid.cells, what)
+    if rendered:
+        check_renderable(len(grid.tiles), len(biomes), length, what)
+    tile_m = terrain.cell_m * terrain.tile_cells
+    check_objects(len(grid.tiles) * tile_m**2, [biomes[s.biome] for s in route.segments], what)
+    return trail
