@@ -19,8 +19,9 @@ import numpy as np
 FORMAT, VERSION = "alter-sensor-log", 1
 MAX_META_BYTES = 16 * 2**20
 """A ``log.json`` larger than this (bytes) is refused before it is read."""
-MAX_COUNT = 10_000_000
-"""Most entries one stream may count (odometry at 100 Hz: about 28 hours)."""
+MAX_COUNTS = {"odometry": 500_000, "camera": 50_000, "lidar": 50_000}
+"""Most entries each stream may count (odometry at 100 Hz, camera and LiDAR at 10 Hz: about 1.4 hours), so
+that checking the largest index a log may declare stays within a few hundred MB."""
 MAX_NPY_HEADER = 10_000
 """Most bytes of one ``.npy`` header (numpy's own default)."""
 READ_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, ValueError, KeyError, TypeError,
@@ -69,6 +70,8 @@ def read_meta(path: Path) -> dict:
 def read_bounded(path: Path, limit: int, what: str) -> bytes:
     """A file's bytes (``OSError`` as ``LogError``), refused unread when larger than ``limit`` bytes."""
     try:
+        if not path.is_file():  # a FIFO or a device would block or never end
+            raise LogError(f"{path}: missing or unreadable {what} (not a regular file)")
         size = path.stat().st_size
         if size > limit:
             raise LogError(f"{path}: {size} bytes, more than the {limit} allowed")
@@ -128,13 +131,13 @@ def transform(path: Path, name: str, value: object) -> np.ndarray:
 
 
 def counts(path: Path, value: object) -> dict[str, int]:
-    """``counts``: a JSON object with an integer 0..MAX_COUNT for each of odometry, camera and lidar."""
+    """``counts``: a JSON object with an integer 0..MAX_COUNTS[stream] for each of odometry, camera and lidar."""
     if not isinstance(value, dict):
         raise LogError(f'{path}: counts must be {{"odometry": N, "camera": F, "lidar": S}}, got {show(value)}')
-    for stream in ("odometry", "camera", "lidar"):
+    for stream, most in MAX_COUNTS.items():
         n = value.get(stream)
-        if type(n) is not int or not 0 <= n <= MAX_COUNT:
-            raise LogError(f"{path}: counts.{stream} must be an integer in 0..{MAX_COUNT}, got {show(n)}")
+        if type(n) is not int or not 0 <= n <= most:
+            raise LogError(f"{path}: counts.{stream} must be an integer in 0..{most}, got {show(n)}")
     return {s: value[s] for s in ("odometry", "camera", "lidar")}
 
 

@@ -88,15 +88,17 @@ class SensorLog:
         check_sorted(self.path / "lidar.npz", "t_arrival", self.lidar["t_arrival"])
         check_spans(self.path / "lidar.npz", self.lidar["t_start"], self.lidar["t_end"])
 
-    def check_files(self) -> None:
-        """Every sweep and image the indices name exists (one stat each), so a missing file is reported before
-        any expensive work; not done on opening, since a reader of one stream may be handed a log without the
-        other (e.g. images only)."""
-        for sub, ext, n in (("sweeps", "npz", len(self.lidar["t_end"])), ("images", "png", len(self.camera["t"]))):
+    def check_files(self, streams: tuple[str, ...] = ("sweeps", "images")) -> None:
+        """Every sweep and image (of ``streams``) the indices name exists as a regular file (one stat each), so
+        a missing one is reported before any expensive work; not done on opening, since a reader of one stream
+        may be handed a log without the other (e.g. images only)."""
+        counts = {"sweeps": ("npz", len(self.lidar["t_end"])), "images": ("png", len(self.camera["t"]))}
+        for sub in streams:
+            ext, n = counts[sub]
             missing = [i for i in range(n) if not (self.path / sub / f"{i:06d}.{ext}").is_file()]
             if missing:
-                raise LogError(f"{self.path / sub / f'{missing[0]:06d}.{ext}'}: missing ({len(missing)} of {n} "
-                               f"{sub} missing)")
+                raise LogError(f"{self.path / sub / f'{missing[0]:06d}.{ext}'}: missing or not a regular file "
+                               f"({len(missing)} of {n} {sub})")
 
     def poses(self) -> Iterator[PoseStamped]:
         o = self.odometry

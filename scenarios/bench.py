@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from sim.drive import Drive, DriveSpec, FrameWithTruth
+from sim.output_dir import json_output
 from sim.sensors.camera import Camera, CameraSpec
 from sim.sensors.lidar import LidarScan
 from sim.sensors.odometry import OdometrySample
@@ -243,5 +244,5 @@ def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: 
     print(text)
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
-        json_path.write_text(text + "\n")
+        json_path.write_text(json_output(figures))
     return 0

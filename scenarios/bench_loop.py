@@ -6,7 +6,6 @@ the MuJoCo model, the renderer) is timed on its own and left out of the real-tim
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import platform
 import resource
@@ -30,6 +29,7 @@ from scenarios.pretrained import pretrained_heads
 from scenarios.schema import Scenario, load_scenario, validate_scenario
 from scenarios.stage_clock import StageClock
 from sim.drive import Drive
+from sim.output_dir import json_output
 from sim.sensors.camera import Camera
 from sim.sensors.lidar import Lidar
 from sim.simulator import Simulator
@@ -127,7 +127,7 @@ class MemoryTrace:
             self.children_mb.append(round(children, 1))
             self.mb.append(round(current_rss_mb() + children, 1))
             if self.partial is not None:
-                self.partial.write_text(json.dumps(self.figures()) + "\n")
+                self.partial.write_text(json_output(self.figures()))
 
     def figures(self) -> dict:
         """Both processes together, and the growth of each (MiB per minute over the trace's second half)."""

@@ -15,7 +15,16 @@ from sim.output_dir import check_output_dir, check_output_file
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 
+def _distinct_names(biomes: list[str]) -> None:
+    """Two ``--biome`` files of one name would write one output file."""
+    stems = [Path(b).stem for b in biomes]
+    twice = sorted({n for n in stems if stems.count(n) > 1})
+    if twice:
+        raise ValueError(f"--biome: more than one biome named {', '.join(twice)} (each writes <name>.png): rename one")
+
+
 def _preview(args: argparse.Namespace) -> int:
+    _distinct_names(args.biome)
     for b in args.biome:
         _drive_world(b, args.seconds, args.seed, f"--biome {b} for --seconds {args.seconds:g}")
     check_output_dir(Path(args.out), args.overwrite)
@@ -33,6 +42,7 @@ def _preview(args: argparse.Namespace) -> int:
 
 
 def _labels(args: argparse.Namespace) -> int:
+    _distinct_names(args.biome)
     for b in args.biome:  # the route of scenarios.label_figure.labels_route (not imported here: it loads torch)
         _drive_world(b, args.seconds, args.seed, f"--biome {b} for --seconds {args.seconds:g}", speed_mps=16.0,
                      margin=1.0)
@@ -85,14 +95,15 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _distances(args: argparse.Namespace) -> int:
-    import json
-
     from alter.log import LogError, SensorLog
+    from sim.output_dir import json_output
 
     if args.json:
         check_output_file(Path(args.json), args.overwrite)
     try:
         logs = [SensorLog(p) for p in args.log]  # every log checked before the encoder loads
+        for log in logs:
+            log.check_files(("images",))
     except LogError as e:
         raise ValueError(str(e)) from None
     from tqdm import tqdm
@@ -115,7 +126,7 @@ def _distances(args: argparse.Namespace) -> int:
                "frames": {n: len(e) for n, e in embeddings.items()},
                "distances": {q: {b: s.as_dict() for b, s in row.items()} for q, row in table.items()}}
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=1))
+        Path(args.json).write_text(json_output(out))
         print(f"distances: wrote {args.json}")
     return 0
 
@@ -139,15 +150,22 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _tables(args: argparse.Namespace) -> int:
-    from sim.output_dir import fresh_dir
+    from sim.output_dir import fresh_dir, mark
 
+    cpus = os.cpu_count() or 1
+    if args.workers > cpus:
+        raise ValueError(f"--workers {args.workers}: more processes than this machine's {cpus} CPU(s) (each run "
+                         f"holds ~1-1.5 GB)")
     out = Path(args.out)
     check_output_dir(out, args.overwrite, resume=args.resume)
     from scenarios.tables import run_tables
 
     if args.overwrite or not out.exists() or not any(out.iterdir()):
         fresh_dir(out)
-    path = run_tables(args.seeds, args.workers, out)
+    try:
+        path = run_tables(args.seeds, args.workers, out)
+    finally:
+        mark(out)  # the marker lists every run so far: --resume and --overwrite may use the directory again
     print(path.read_text())
     print(f"tables: wrote {path}")
     return 0
@@ -201,19 +219,29 @@ def _drive_world(biome: str, seconds: float, seed: int, flags: str, **route_args
 
 
 def _gate(args: argparse.Namespace) -> int:
-    from sim.output_dir import fresh_dir
+    """Every flag checked before the output directory is (re)made; its marker lists what the gate wrote."""
+    from sim.output_dir import fresh_dir, mark
 
-    check_output_dir(Path(args.out), args.overwrite)
-    from scenarios import gate, gate_noise
+    out = Path(args.out)
+    check_output_dir(out, args.overwrite)
+    from scenarios import gate_inject, gate_noise
 
-    fresh_dir(Path(args.out))
-    if args.inject:
-        return _gate_inject(args)
     condition = gate_noise.Condition("as asked", args.sensor_seed, args.threads, args.precision, args.cpu)
-    nominal = condition == gate_noise.Condition("as asked")
-    if args.update and not nominal:
+    if args.update and condition != gate_noise.Condition("as asked"):
         raise ValueError("--update records the nominal run (and measures the nuisances itself): drop --sensor-seed, "
                          "--threads, --precision and --cpu")
+    names = gate_inject.resolve(args.inject) if args.inject else []
+    fresh_dir(out)
+    try:
+        return _gate_inject(args, names) if names else _gate_check(args, condition)
+    finally:
+        mark(out)
+
+
+def _gate_check(args: argparse.Namespace, condition) -> int:
+    from scenarios import gate, gate_noise
+
+    nominal = condition == gate_noise.Condition("as asked")
     out = Path(args.out)
     runs = (gate.run_gate(out, progress=not args.quiet) if nominal
             else gate_noise.measure(condition, out, progress=not args.quiet)["runs"])
@@ -261,10 +289,9 @@ def _recorded_figures(path: Path) -> dict:
     return json.loads(path.read_text()).get("figures", {}) if path.is_file() else {}
 
 
-def _gate_inject(args: argparse.Namespace) -> int:
+def _gate_inject(args: argparse.Namespace, names: list[str]) -> int:
     from scenarios import gate, gate_inject
 
-    names = gate_inject.resolve(args.inject)
     baseline = gate.load_baseline()
     out = Path(args.out) / "inject"
     results = []
@@ -326,7 +353,7 @@ def _number(kind: type, lo: float, hi: float, lo_open: bool = False):
 SEED = _number(int, 0, 2**32 - 1)
 PIXELS = _number(int, 64, 2048)
 COUNT = _number(int, 1, 10_000)
-PREVIEW_SECONDS = _number(float, 0, 600, lo_open=True)
+PREVIEW_SECONDS = _number(float, 1, 600)
 """preview and labels drive at ~12 m/s; the world their route lays is checked against its limits too."""
 
 
@@ -351,8 +378,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_preview)
     lab = sub.add_parser("labels", help="run ALTER's near-to-far labelling on a drive; write Fig. 3 and scores")
     lab.add_argument("--biome", action="append", required=True, help="bundled biome name or YAML path")
-    lab.add_argument("--seconds", type=PREVIEW_SECONDS, default=30.0,
-                     help="simulated seconds to drive (at most 600; the world must fit its limits)")
+    lab.add_argument("--seconds", type=_number(float, 6, 600), default=30.0,
+                     help="simulated seconds to drive (6-600: labels come 5 s after an image; the world must fit "
+                          "its limits)")
     _outputs(lab, "out/labels", "output directory")
     lab.add_argument("--seed", type=SEED, default=0)
     lab.set_defaults(func=_labels)
@@ -374,13 +402,13 @@ def build_parser() -> argparse.ArgumentParser:
     tb.set_defaults(func=_tables)
     rec = sub.add_parser("record", help="record a drive (images, scans, poses, truth) as a sensor log")
     rec.add_argument("--biome", required=True, help="bundled biome name (forest, hill) or a biome YAML path")
-    rec.add_argument("--seconds", type=_number(float, 0, 3600, lo_open=True), default=30.0,
+    rec.add_argument("--seconds", type=_number(float, 0.5, 3600), default=30.0,
                      help="simulated seconds to drive")
     _outputs(rec, None, "log directory (docs/log-format.md)", required=True)
     rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")
     rec.add_argument("--width", type=_number(int, 16, 2048), default=512, help="image width (pixels)")
     rec.add_argument("--height", type=_number(int, 16, 2048), default=384, help="image height (pixels)")
-    rec.add_argument("--hz", type=_number(float, 0, 30, lo_open=True), default=2.0, help="camera frames per second")
+    rec.add_argument("--hz", type=_number(float, 0.1, 30), default=2.0, help="camera frames per second")
     rec.add_argument("--speed", type=_number(float, 1, 20), default=12.0, help="autopilot cruise speed (m/s)")
     rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
     rec.add_argument("--quiet", action="store_true", help="no progress bar")

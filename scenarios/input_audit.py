@@ -10,26 +10,47 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 from scenarios.input_cases import CASES, Case
 
 
-def run_case(case: Case, work: Path) -> dict:
+def run_case(case: Case, work: Path, timeout_s: float = 60.0) -> dict:
     """Run one case in a fresh process under ``work``; its exit code, seconds, peak RSS (MB) and stderr."""
     argv = case.argv(work)
     env = {**os.environ, "MUJOCO_GL": "osmesa", "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    stderr = proc.stderr.read()
-    _, status, usage = os.wait4(proc.pid, 0)
+    chunks: list[str] = []
+    reader = threading.Thread(target=lambda: chunks.append(proc.stderr.read()))
+    reader.start()
+    status, usage = _wait(proc, timeout_s)
+    reader.join()
+    stderr = "".join(chunks) + ("" if status is not None else f"\n(killed after {timeout_s:g} s: a hang)")
+    if status is None:
+        status, usage = _wait(proc, None)
     seconds = time.perf_counter() - t0
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     return {"case": case.name, "expect": case.expect, "exit": os.waitstatus_to_exitcode(status),
             "seconds": round(seconds, 2), "peak_mb": round(usage.ru_maxrss / 1024), "lines": len(lines),
             "message": lines[-1][:300] if lines else "", "traceback": "Traceback" in stderr,
             "kept": case.kept(work)}
+
+
+def _wait(proc: subprocess.Popen, timeout_s: float | None) -> tuple[int | None, object]:
+    """(wait status, rusage) of the ended child, polled; (None, None) once ``timeout_s`` passed (it is killed)."""
+    end = None if timeout_s is None else time.perf_counter() + timeout_s
+    while True:
+        pid, status, usage = os.wait4(proc.pid, os.WNOHANG if end is not None else 0)
+        if pid:
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            return status, usage
+        if time.perf_counter() > end:
+            proc.kill()
+            return None, None
+        time.sleep(0.02)
 
 
 def table_md(results: list[dict]) -> str:

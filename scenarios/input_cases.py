@@ -63,6 +63,36 @@ def _user_dir_kept(work: Path) -> bool:
     return sorted(p.name for p in (work / "mine").iterdir()) == ["thesis.txt"]
 
 
+def _marked_with_notes(work: Path, listed: bool = False) -> str:
+    """A directory alter-sim wrote (its marker) to which the user added ``notes.md`` (``listed``: the marker
+    lists it, as if alter-sim had written it)."""
+    from sim.output_dir import mark
+
+    (work / "marked").mkdir()
+    (work / "marked" / "report.md").write_text("old report")
+    if listed:
+        (work / "marked" / "notes.md").write_text("mine")
+    mark(work / "marked")
+    (work / "marked" / "notes.md").write_text("mine")
+    return "marked"
+
+
+def _fifo_image(d: Path) -> None:
+    import os
+
+    (d / "images" / "000000.png").unlink()
+    os.mkfifo(d / "images" / "000000.png")
+
+
+def _zero_poses(n: int) -> Callable[[Path], None]:
+    """An odometry index of ``n`` all-zero poses (deflated to a few MB), counted as such in log.json."""
+    def apply(d: Path) -> None:
+        np.savez_compressed(d / "odometry.npz", t=np.zeros(n), T_world_base=np.zeros((n, 4, 4)),
+                            velocity_world=np.zeros((n, 3)))
+        _meta(lambda m: m["counts"].update(odometry=n))(d)
+    return apply
+
+
 def _link(work: Path, target: str, name: str = "link") -> str:
     (work / name).symlink_to(target)
     return name
@@ -149,6 +179,18 @@ CASES: list[Case] = [
          lambda w: CLI + ["tables", "--out", _user_dir(w), "--resume"], kept=_user_dir_kept),
     Case("gate --out an existing user directory --overwrite",
          lambda w: CLI + ["gate", "--out", _user_dir(w), "--overwrite"], kept=_user_dir_kept),
+    Case("run --out a marked directory holding the user's notes --overwrite",
+         lambda w: CLI + ["run", _scenario(w), "--out", _marked_with_notes(w), "--overwrite"],
+         kept=lambda w: (w / "marked" / "notes.md").read_text() == "mine"),
+    Case("run marked/s.yaml --out marked --overwrite (the input inside the output)",
+         lambda w: CLI + ["run", _scenario(w, name=_marked_with_notes(w) + "/s.yaml"), "--out", "marked",
+                          "--overwrite"], kept=lambda w: (w / "marked" / "s.yaml").is_file()),
+    Case("distances --json a user's JSON file --overwrite",
+         lambda w: CLI + ["distances", _log(w), "--json", _text(w, "mine.json", '{"a": 1}'), "--overwrite"],
+         kept=lambda w: (w / "mine.json").read_text() == '{"a": 1}'),
+    Case("gate --inject nonsense --overwrite on its own output",
+         lambda w: CLI + ["gate", "--inject", "nonsense", "--overwrite", "--out", _marked_with_notes(w, listed=True)],
+         kept=lambda w: (w / "marked" / "notes.md").is_file()),
     # 2. outputs checked first
     Case("run --out an existing file", lambda w: CLI + ["run", _scenario(w), "--out", _text(w, "f.txt", "x")],
          kept=lambda w: (w / "f.txt").read_text() == "x"),
@@ -194,6 +236,9 @@ CASES: list[Case] = [
                                                                                           np.zeros((2, 3))))]),
     Case("distances: an object array", lambda w: CLI + ["distances", _log(w, _array(
         "lidar", "t_end", np.array([None, None], dtype=object)))]),
+    Case("distances: an image that is a FIFO (would block)", lambda w: CLI + ["distances", _log(w, _fifo_image)]),
+    Case("distances: a compressed odometry index of 500 k zero poses (the most)", lambda w: CLI + ["distances", _log(
+        w, _zero_poses(500_000))]),
     # 7. one line
     Case("binary biome file", lambda w: CLI + ["preview", "--biome", _text(w, "b.yaml", bytes(range(256)) * 4)]),
     Case("biome YAML syntax error",
@@ -219,6 +264,9 @@ CASES: list[Case] = [
     Case("scenario naming a broken biome", lambda w: CLI + ["run", _scenario(
         w, route__0__biome=_biome(w, lambda d: d["trees"].update(density_per_ha="lots")))]),
     Case("train_seconds: .inf", lambda w: CLI + ["run", _scenario(w, training={"train_seconds": float("inf")})]),
+    Case("merge keys (<<) parse; the error is the file's own", lambda w: CLI + ["run", _text(
+        w, "s.yaml", "base: &b {start_s: 0, end_s: 3}\n" + yaml.safe_dump({**TINY, "methods": []}).replace(
+            "evaluation:\n- end_s: 3\n  start_s: 0\n", "evaluation:\n- <<: *b\n"))]),
     Case("duplicate YAML keys",
          lambda w: CLI + ["run", _text(w, "s.yaml", yaml.safe_dump(TINY) + "seed: 3\nseed: 4\n")]),
     Case("biome number as a string '8'", lambda w: CLI + ["preview", "--biome", _biome(

@@ -25,6 +25,7 @@ from alter.pretrain import pretrain
 from scenarios.closed_loop import run_drive
 from scenarios.schema import Scenario, load_scenario
 from scenarios.world_setup import drive_spec_for, world_for
+from sim.world.biome import resolve_biome_path
 
 
 def cache_dir() -> Path:
@@ -50,15 +51,23 @@ def code_fingerprint(patterns: tuple[str, ...] = SHAPING_CODE) -> str:
 
 def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[int, int],
               device: torch.device | None = None, labels: AlterLabelConfig = AlterLabelConfig()) -> str:
-    """A hash of the pretraining scenarios (as validated), the learner and labelling configuration, the input
-    size, the checkpoint version, the shaping code and the arithmetic (precision, instruction set, torch
-    threads, which also set the training's threads): torch's sums differ with each."""
-    blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "learner": repr(config),
+    """A hash of the pretraining scenarios (as validated) and the biome files they drive, the learner and
+    labelling configuration, the input size, the checkpoint version, the shaping code and the arithmetic
+    (precision, instruction set, torch threads, which also set the training's threads): torch's sums differ
+    with each."""
+    blob = json.dumps({"scenarios": [s.model_dump(mode="json") for s in sources], "biomes": biome_digests(sources),
+                       "learner": repr(config),
                        "labels": repr(labels), "input": list(input_size), "checkpoint_version": VERSION,
                        "code": code_fingerprint(),
                        "arithmetic": arithmetic(config.train.precision, device or torch.device("cpu"))},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def biome_digests(sources: list[Scenario]) -> dict[str, str]:
+    """sha256 of each biome file the scenarios drive (a scenario names a file; its contents shape the drive)."""
+    paths = {seg.biome: resolve_biome_path(seg.biome) for s in sources for seg in s.route}
+    return {name: hashlib.sha256(path.read_bytes()).hexdigest() for name, path in sorted(paths.items())}
 
 
 def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,

@@ -17,7 +17,7 @@ from sim.world.limits import MAX_ROUTE_M, WorldSizeError
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain_spec import TerrainSpec
 from sim.world.world_size import check_world_size
-from sim.yaml_file import YamlFileError, first_problem, read_yaml
+from sim.yaml_file import YamlFileError, first_problem, read_budget, read_yaml
 
 METHODS = ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels")
 CATALOG = Path(__file__).parent / "catalog"
@@ -150,7 +150,7 @@ class Scenario(Strict):
     learners; by default the scenario seed. Another value is another noise realisation of the same drive."""
     route: list[RouteSegment] = Field(min_length=1, max_length=100)
     speed_mps: float = Field(12.0, gt=1, le=20)
-    duration_s: float | None = Field(None, gt=0)
+    duration_s: float | None = Field(None, ge=1)
     """Simulated seconds to run; by default the route's length at the target speed."""
     camera: CameraSettings = CameraSettings()
     lidar: LidarSettings = LidarSettings()
@@ -159,7 +159,7 @@ class Scenario(Strict):
     """Two faults of one sensor at once are an error unless this is set."""
     methods: list[Literal[METHODS]] = Field(list(METHODS), min_length=1)
     evaluation: list[Window] = Field(min_length=1, max_length=1000)
-    pretrained: list[str] = Field([], max_length=20)
+    pretrained: list[str] = Field([], max_length=8)
     """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
     training: Training = Training()
     selection: Selection = Selection()
@@ -197,6 +197,10 @@ class Scenario(Strict):
                                          f"(set faults_may_overlap to allow it)")
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")
+        if len(set(self.pretrained)) != len(self.pretrained):
+            raise ValueError("pretrained: a scenario is listed twice (it would be driven twice)")
+        if set(self.name) == {"."}:
+            raise ValueError(f"name: {self.name!r} is not a name (it names a directory)")
         return self
 
     @property
@@ -240,7 +244,11 @@ def merged(raw: dict, overrides: dict) -> dict:
 def load_scenario(name_or_path: str | Path, seed: int | None = None, overrides: dict | None = None) -> Scenario:
     """Parse and validate a scenario, and the scenarios it pretrains on; ``seed`` overrides the file's,
     ``overrides`` any fields (merged into the file's mappings). Raises ScenarioError."""
-    path = resolve_scenario_path(name_or_path)
+    with read_budget():
+        return _load_with_sources(resolve_scenario_path(name_or_path), seed, overrides)
+
+
+def _load_with_sources(path: Path, seed: int | None, overrides: dict | None) -> Scenario:
     sc = _load(path, seed, overrides)
     for i, name in enumerate(sc.pretrained):
         source = resolve_scenario_path(name)

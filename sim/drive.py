@@ -52,7 +52,10 @@ class Drive:
 
     def __init__(self, world: World, spec: DriveSpec = DriveSpec()) -> None:
         self.world, self.spec = world, spec
-        self.sim = Simulator(world, spec.atv)
+        cam = spec.camera
+        # the offscreen framebuffer holds the camera's native image (1024x768 at the least)
+        size = (1024, 768) if cam is None else (max(1024, cam.native_width), max(768, cam.native_height))
+        self.sim = Simulator(world, spec.atv, *size)
         self.camera = Camera(self.sim, spec.camera) if spec.camera is not None else None
         box = self._lidar_box() if spec.lidar is not None else None
         self.lidar = Lidar(world, spec.lidar, box) if spec.lidar is not None else None

@@ -5,11 +5,15 @@ temporary name, renamed into place)."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
+JSON_KEY = "written_by"
+"""The key of every JSON file this tool writes as an output (value ``alter-sim``): only such a file may be
+replaced (``--overwrite``)."""
 MARKER = ".alter-sim-output"
 """The file in every directory this tool writes; only such a directory may be replaced (``--overwrite``)."""
 
@@ -69,6 +73,7 @@ def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", r
         if not is_ours(path):
             raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no {MARKER} in it): "
                               f"refusing to touch it even with {allowed}")
+        _refuse_foreign(path, flag)
     _check_writable(path, flag)
 
 
@@ -86,13 +91,70 @@ def check_output_file(path: Path, overwrite: bool = False, flag: str = "--json")
         raise OutputError(f"{flag} {path}: exists and is not a file")
     if exists and not overwrite:
         raise OutputError(f"{flag} {path}: exists; pass --overwrite to replace it, or name a new file")
+    if exists and not is_our_json(path):
+        raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no \"{JSON_KEY}\": "
+                          f"\"alter-sim\" in it): refusing to replace it even with --overwrite")
     _check_writable(path, flag)
 
 
+def is_our_json(path: Path) -> bool:
+    """Whether ``path`` is a JSON file this tool wrote (an object whose ``written_by`` is alter-sim)."""
+    try:
+        if path.stat().st_size > 64 * 2**20:
+            return False
+        doc = json.loads(path.read_bytes())
+    except (OSError, ValueError, RecursionError):
+        return False
+    return isinstance(doc, dict) and doc.get(JSON_KEY) == "alter-sim"
+
+
+def json_output(doc: dict) -> str:
+    """``doc`` as the JSON text of an output file, with the key that lets ``--overwrite`` replace it."""
+    return json.dumps({JSON_KEY: "alter-sim", **doc}, indent=2) + "\n"
+
+
 def mark(path: Path) -> None:
-    """Mark ``path`` as written by this tool (``--overwrite`` may replace it later)."""
-    (Path(path) / MARKER).write_text("written by alter-sim; 'alter-sim ... --overwrite' may replace this "
-                                     "directory\n")
+    """Mark ``path`` as written by this tool, listing every file in it now: ``--overwrite`` may replace it
+    later only while it holds nothing else (``foreign_files``)."""
+    path = Path(path)
+    files = sorted(f.relative_to(path).as_posix() for f in path.rglob("*")
+                   if (f.is_file() or f.is_symlink()) and f != path / MARKER)
+    (path / MARKER).write_text(f"{_HEADER}\nfiles:\n" + "".join(f"{f}\n" for f in files))
+
+
+_HEADER = "written by alter-sim; 'alter-sim ... --overwrite' may replace this directory while it holds only these"
+
+
+def _listed(path: Path) -> set[str]:
+    """The files the marker of ``path`` lists (relative, POSIX); empty for a marker without a list."""
+    lines = (path / MARKER).read_text(errors="replace").splitlines()
+    return set(lines[lines.index("files:") + 1:]) if "files:" in lines else set()
+
+
+def foreign_files(path: Path) -> list[str]:
+    """Files under a marked ``path`` that no marker lists (the user's, added since): relative, sorted. A
+    marked subdirectory (a run inside a tables or gate directory) answers for its own files."""
+    path = Path(path)
+    listed, found = _listed(path), []
+    for dirpath, dirnames, filenames in os.walk(path):
+        d = Path(dirpath)
+        if d != path and is_ours(d):
+            found += [f"{d.relative_to(path).as_posix()}/{f}" for f in foreign_files(d)]
+            dirnames.clear()
+            continue
+        for name in filenames:
+            rel = (d / name).relative_to(path).as_posix()
+            if rel != MARKER and rel not in listed:
+                found.append(rel)
+    return sorted(found)
+
+
+def _refuse_foreign(path: Path, flag: str) -> None:
+    extra = foreign_files(path)
+    if extra:
+        shown = ", ".join(extra[:3]) + (f" and {len(extra) - 3} more" if len(extra) > 3 else "")
+        raise OutputError(f"{flag} {path}: alter-sim wrote it, but it now also holds files it did not write "
+                          f"({shown}); move them out or name a new directory")
 
 
 def fresh_dir(path: Path) -> Path:
@@ -102,6 +164,7 @@ def fresh_dir(path: Path) -> Path:
     if path.exists() and any(path.iterdir()):
         if not is_ours(path):
             raise OutputError(f"{path}: exists and was not written by alter-sim; refusing to replace it")
+        _refuse_foreign(path, "output")
         shutil.rmtree(path)
     path.mkdir(parents=True, exist_ok=True)
     mark(path)
@@ -121,8 +184,10 @@ def publish(tmp: Path, out: Path) -> None:
     tmp, out = Path(tmp), Path(out)
     try:
         mark(tmp)
-        if out.exists() and any(out.iterdir()) and not is_ours(out):
-            raise OutputError(f"{out}: exists and was not written by alter-sim; refusing to replace it")
+        if out.exists() and any(out.iterdir()):
+            if not is_ours(out):
+                raise OutputError(f"{out}: exists and was not written by alter-sim; refusing to replace it")
+            _refuse_foreign(out, "output")
         old = None
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))

@@ -5,6 +5,10 @@ line naming the file and, for syntax, the line and column."""
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -12,8 +16,13 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-MAX_FILE_BYTES = 1_000_000
+MAX_FILE_BYTES = 256_000
 """Largest configuration file read (bytes); the bundled ones are a few kB."""
+MAX_VALUES = 30_000
+"""Most separators (``,`` ``:`` ``-`` ``[`` ``{`` and line ends) a file may hold: a bound on its values,
+known before it is parsed (the pure-Python parser takes ~25 us a value)."""
+MAX_LOAD_BYTES, MAX_LOAD_VALUES = 1_000_000, 40_000
+"""What one validation (a scenario, the scenarios it pretrains on and their biome files) may read in all."""
 MAX_DEPTH = 64
 """Deepest nesting of lists and mappings a file may have."""
 MAX_NODES = 100_000
@@ -43,6 +52,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
         seen: set = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<': merged (and overridable) by the safe loader
+                continue
             key = self.construct_object(key_node, deep=deep)
             if isinstance(key, list | dict) or key in seen:
                 raise yaml.constructor.ConstructorError(
@@ -83,6 +94,10 @@ def read_yaml(path: Path, what: str = "file") -> Any:
         raise YamlFileError(f"{path}: not UTF-8 text (byte {exc.start}): not a {what}") from None
     except OSError as exc:
         raise YamlFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    values = sum(text.count(c) for c in ",:-[{\n")
+    if values > MAX_VALUES:
+        raise YamlFileError(f"{path}: {values:,} separators, more values than a {what} may hold ({MAX_VALUES:,})")
+    _spend(path, size, values, what)
     if _flow_depth(text) > MAX_DEPTH:
         raise YamlFileError(f"{path}: brackets nested deeper than {MAX_DEPTH} levels: not a {what}")
     try:
@@ -96,6 +111,39 @@ def read_yaml(path: Path, what: str = "file") -> Any:
     if nodes > MAX_NODES:
         raise YamlFileError(f"{path}: expands to more than {MAX_NODES:,} YAML nodes: not a {what}")
     return data
+
+
+@dataclass
+class ReadBudget:
+    """What is left to read (bytes, values) in the current validation."""
+
+    bytes: int = MAX_LOAD_BYTES
+    values: int = MAX_LOAD_VALUES
+
+
+_BUDGET: ContextVar[ReadBudget | None] = ContextVar("yaml_read_budget", default=None)
+
+
+@contextmanager
+def read_budget() -> Iterator[ReadBudget]:
+    """Within the block, every ``read_yaml`` draws on one budget (MAX_LOAD_BYTES, MAX_LOAD_VALUES), so a
+    scenario naming many large files is refused at once instead of parsed for minutes."""
+    token = _BUDGET.set(ReadBudget())
+    try:
+        yield _BUDGET.get()
+    finally:
+        _BUDGET.reset(token)
+
+
+def _spend(path: Path, size: int, values: int, what: str) -> None:
+    budget = _BUDGET.get()
+    if budget is None:
+        return
+    budget.bytes -= size
+    budget.values -= values
+    if budget.bytes < 0 or budget.values < 0:
+        raise YamlFileError(f"{path}: with the files read before it, more YAML than one validation may read "
+                            f"({MAX_LOAD_BYTES:,} bytes, {MAX_LOAD_VALUES:,} values): too many or too large files")
 
 
 def _parse(text: str) -> tuple[int, Any]:

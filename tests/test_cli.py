@@ -35,6 +35,7 @@ def test_bench_sim_prints_every_figure(tmp_path, capsys):
                 "render_ms_512x384", "truth_ms_per_frame", "physics_realtime_factor", "world_build_s",
                 "peak_rss_mb"):
         assert isinstance(figures[key], int | float) and figures[key] > 0, key
+    assert figures.pop("written_by") == "alter-sim"  # the file says who wrote it: --overwrite may replace it
     assert json.loads(capsys.readouterr().out) == figures
 
 

@@ -178,7 +178,7 @@ def test_a_failed_reset_leaves_the_episode_untouched(env):
     ({"world_seed": -1}, r"^world_seed: must be an integer in \[0, 4294967295\], got int -1$", ValueError),
     ({"world_seed": 2**32}, r"^world_seed: .*got int 4294967296$", ValueError),
     ({"world_seed": 1.5}, r"^world_seed: .*got float 1\.5$", ValueError),
-    ({"biome": "moon"}, r"^biome: biome 'moon': neither a bundled biome \(forest, hill\) nor a file$", ValueError),
+    ({"biome": "moon"}, r"^biome: biome 'moon': neither a bundled biome \(forest, hill\) nor a file; a relative path", ValueError),
     ({"biome": 3}, r"^biome: must be a biome name \(forest, hill\) or a YAML file path, got int 3$", ValueError),
     ({"camera": "yes"}, r"^camera: must be True or False, got str 'yes'$", ValueError),
     ({"render_mode": "human"}, r"^render_mode: must be one of \['rgb_array'\] or None, got 'human'$", ValueError),

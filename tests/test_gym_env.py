@@ -117,4 +117,5 @@ def test_bench_gym_prints_its_figures(tmp_path, capsys):
     assert main(["bench", "gym", "--quick", "--json", str(tmp_path / "gym.json")]) == 0
     figures = json.loads((tmp_path / "gym.json").read_text())
     assert figures["with_sensors"]["steps_per_s"] > 0 and figures["without_sensors"]["steps_per_s"] > 0
+    assert figures.pop("written_by") == "alter-sim"
     assert json.loads(capsys.readouterr().out) == figures

@@ -112,7 +112,7 @@ def test_missing_or_broken_T_base_lidar_is_refused(log_dir):
 
 @pytest.mark.parametrize("counts, needle", [
     ([100, 4, 10], "counts must be"),
-    ({"odometry": 100, "camera": 4}, "counts.lidar must be an integer in 0..10000000, got None"),
+    ({"odometry": 100, "camera": 4}, "counts.lidar must be an integer in 0..50000, got None"),
     ({"odometry": 100, "camera": 4, "lidar": 10**30}, "counts.lidar must be an integer"),
     ({"odometry": 100, "camera": True, "lidar": 10}, "counts.camera must be an integer"),
 ])
@@ -192,7 +192,7 @@ def test_huge_declared_arrays_are_refused_unread(log_dir):
 def test_missing_or_broken_sweep_is_refused_when_read(log_dir):
     log = SensorLog(log_dir)
     (log_dir / "sweeps" / "000003.npz").unlink()
-    refused(log.check_files, log_dir / "sweeps" / "000003.npz", "missing (1 of 10 sweeps missing)")
+    refused(log.check_files, log_dir / "sweeps" / "000003.npz", "missing or not a regular file (1 of 10 sweeps)")
     refused(lambda: list(log.messages()), log_dir / "sweeps" / "000003.npz", "unreadable sweep (no such file)")
     path = log_dir / "sweeps" / "000004.npz"
     with np.load(path) as z:

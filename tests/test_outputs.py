@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from scenarios.cli import main
-from sim.output_dir import MARKER, OutputError, check_output_dir, is_ours, publish, staging_dir
+from sim.output_dir import MARKER, OutputError, check_output_dir, is_ours, mark, publish, staging_dir
 
 TINY = {"name": "tiny", "route": [{"biome": "hill", "length_m": 300}], "duration_s": 3,
         "camera": {"width": 64, "height": 64, "hz": 1.0}, "evaluation": [{"start_s": 0, "end_s": 3}],
@@ -101,5 +101,20 @@ def test_publish_refuses_to_replace_a_directory_it_did_not_write(tmp_path, user_
     with pytest.raises(OutputError, match="not written by alter-sim"):
         publish(tmp, user_dir)
     assert not tmp.exists() and sorted(p.name for p in user_dir.iterdir()) == ["thesis.txt"]
-    (user_dir / MARKER).write_text("")
-    check_output_dir(user_dir, overwrite=True)  # marked: allowed
+    (user_dir / MARKER).write_text("")  # a marker that lists nothing: thesis.txt is still the user's
+    with pytest.raises(OutputError, match=r"also holds files it did not write \(thesis.txt\)"):
+        check_output_dir(user_dir, overwrite=True)
+    mark(user_dir)  # a marker listing every file in it: replaceable
+    check_output_dir(user_dir, overwrite=True)
+
+
+def test_overwrite_keeps_what_the_user_added_to_an_output(tmp_path):
+    """A run directory alter-sim wrote, with the user's notes (or the scenario itself) added: never replaced."""
+    scenario, out = _scenario(tmp_path), tmp_path / "run"
+    assert _cli(["run", str(scenario), "--out", str(out), "--quiet"])[0] == 0
+    (out / "notes.md").write_text("what I saw")
+    code, err = _cli(["run", str(scenario), "--out", str(out), "--quiet", "--overwrite"])
+    assert code == 2 and "notes.md" in err and (out / "notes.md").read_text() == "what I saw"
+    (tmp_path / "user.json").write_text('{"mine": 1}')
+    code, err = _cli(["bench", "sim", "--quick", "--json", str(tmp_path / "user.json"), "--overwrite"])
+    assert code == 2 and "not written by alter-sim" in err and (tmp_path / "user.json").read_text() == '{"mine": 1}'

@@ -36,3 +36,24 @@ def test_key_follows_scenarios_config_input_code_and_arithmetic(tmp_path, monkey
     pretrained.code_fingerprint.cache_clear()
     assert key != pretrained.heads_key(sources, config, (256, 192))
     pretrained.code_fingerprint.cache_clear()
+
+
+def test_key_follows_the_contents_of_a_biome_file(tmp_path):
+    """A scenario names a biome file by path: editing the file (a denser forest) must rebuild the heads."""
+    import yaml
+
+    from sim.world.biome import resolve_biome_path
+
+    biome = tmp_path / "mine.yaml"
+    biome.write_text(resolve_biome_path("forest").read_text())
+    doc = yaml.safe_load(resolve_biome_path("forest").parent.parent.parent.joinpath(
+        "scenarios", "catalog", "ci_pretrain_forest.yaml").read_text())
+    doc["route"][0]["biome"] = str(biome)
+    scenario = tmp_path / "p.yaml"
+    scenario.write_text(yaml.safe_dump(doc))
+    config = LearnerConfig()
+    key = pretrained.heads_key([load_scenario(scenario)], config, (256, 192))
+    raw = yaml.safe_load(biome.read_text())
+    raw["trees"]["density_per_ha"] = 500.0
+    biome.write_text(yaml.safe_dump(raw))
+    assert key != pretrained.heads_key([load_scenario(scenario)], config, (256, 192))

@@ -30,7 +30,10 @@ RGB = Annotated[tuple[Unit, Unit, Unit], BeforeValidator(_as_tuple)]
 Metres = Annotated[float, Field(ge=0, le=100)]
 Range = Annotated[tuple[Metres, Metres], BeforeValidator(_as_tuple)]
 """A (low, high) range of metres, low <= high."""
-Wavelength = Annotated[float, Field(gt=0, le=10_000)]
+Size = Annotated[float, Field(ge=0.05, le=100)]
+Sizes = Annotated[tuple[Size, Size], BeforeValidator(_as_tuple)]
+"""An object's (low, high) height range: at least 5 cm (a smaller mesh has no volume for MuJoCo)."""
+Wavelength = Annotated[float, Field(ge=1, le=10_000)]
 Density = Annotated[float, Field(ge=0, le=MAX_DENSITY_PER_HA)]
 Palette = Annotated[list[RGB], Field(min_length=1, max_length=64)]
 
@@ -78,12 +81,18 @@ class GrassSpec(_Strict):
     short_height_m: float = Field(gt=0, lt=1)
     tall_height_m: float = Field(gt=0, lt=1)
 
+    @model_validator(mode="after")
+    def _short_below_tall(self) -> GrassSpec:
+        if self.short_height_m > self.tall_height_m:
+            raise ValueError(f"short_height_m ({self.short_height_m}) is above tall_height_m ({self.tall_height_m})")
+        return self
+
 
 class TreeSpec(_Strict):
     """Trees: density per hectare, total height, trunk and crown palettes, share of conifers."""
 
     density_per_ha: Density
-    height_m: Range
+    height_m: Sizes
     trunk_color: RGB
     crown_colors: Palette
     conifer_fraction: float = Field(ge=0, le=1)
@@ -94,7 +103,7 @@ class ObjectSpec(_Strict):
     """A scattered object kind (bush, rock, log): density per hectare, height range (m), palette."""
 
     density_per_ha: Density
-    height_m: Range
+    height_m: Sizes
     colors: Palette
 
 
@@ -162,7 +171,9 @@ def resolve_biome_path(name_or_path: str | Path) -> Path:
         exists = False
     if not exists:
         shown = text if len(text) <= 120 else text[:120] + "..."
-        raise BiomeError(f"biome {shown!r}: neither a bundled biome ({', '.join(bundled_biomes())}) nor a file")
+        where = "" if path.is_absolute() else f"; a relative path is taken from the working directory, {Path.cwd()}"
+        raise BiomeError(f"biome {shown!r}: neither a bundled biome ({', '.join(bundled_biomes())}) nor a file"
+                         f"{where}")
     return path
 
 
@@ -173,7 +184,7 @@ def load_biome(name_or_path: str | Path) -> Biome:
     return _load(path.resolve(), stat.st_mtime_ns, stat.st_size)
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=256)
 def _load(path: Path, mtime_ns: int, size: int) -> Biome:
     try:
         raw = read_yaml(path, "biome")
