@@ -72,7 +72,8 @@ def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", r
                               f"directory")
         if not is_ours(path):
             raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no {MARKER} in it): "
-                              f"refusing to touch it even with {allowed}")
+                              f"refusing to touch it even with {allowed} (an output of an alter-sim before "
+                              f"2026-12-16 has none: delete it yourself)")
         _refuse_foreign(path, flag)
     _check_writable(path, flag)
 
