@@ -11,8 +11,7 @@ import numpy as np
 from sklearn.linear_model import SGDClassifier
 from sklearn.preprocessing import StandardScaler
 
-from alter.frames import CameraImage
-from alter.learner import LIDAR, Prediction
+from alter.frames import LIDAR, CameraImage, Prediction
 from alter.patch_features import patch_features
 
 CLASS_COST = np.array([1.25, 5.0, 8.75], np.float32)

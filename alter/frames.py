@@ -74,3 +74,21 @@ class CameraImage:
     def size(self) -> tuple[int, int]:
         """(width, height) in pixels."""
         return self.image.shape[1], self.image.shape[0]
+
+
+LIDAR = "lidar"
+"""The source of a prediction served by the LiDAR-only view (a fallback, or the LiDAR-only method)."""
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A per-pixel cost (rows, W) float32 in [0, 10] of an image's top part (NaN: no prediction) and where
+    it came from: ``"head N"``, ``"lidar"`` or another method's name."""
+
+    t: float
+    cost: np.ndarray
+    source: str
+
+    @property
+    def head_id(self) -> int | None:
+        return int(self.source.split()[1]) if self.source.startswith("head ") else None

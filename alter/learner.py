@@ -19,15 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from alter.frames import CameraImage
+from alter.frames import LIDAR, CameraImage, Prediction
 from alter.model.buffers import BufferBuilder, BufferConfig
 from alter.model.decoder import DEFAULT_WIDTHS, UNetDecoder
 from alter.model.device import autocast
 from alter.model.ensemble import Ensemble, EnsembleConfig, Head, Published, cosine_distance
 from alter.model.frame_cache import FrameCache
 from alter.model.trainer import EncodedFrame, TrainConfig, train_cycle, update_usable
-
-LIDAR = "lidar"
 
 
 @dataclass(frozen=True)
@@ -61,20 +59,6 @@ class LearnerConfig:
     result is awaited when it is due (publication, or the next cycle), so outcomes are the same either way
     (and it is left out of the repr that keys cached heads)."""
     seed: int = 0
-
-
-@dataclass(frozen=True)
-class Prediction:
-    """A per-pixel cost (rows, W) float32 in [0, 10] of an image's top part (NaN: no prediction) and where
-    it came from: ``"head N"``, ``"lidar"`` or another method's name."""
-
-    t: float
-    cost: np.ndarray
-    source: str
-
-    @property
-    def head_id(self) -> int | None:
-        return int(self.source.split()[1]) if self.source.startswith("head ") else None
 
 
 @dataclass

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from alter.frames import CameraImage
-from alter.learner import LIDAR, Prediction
+from alter.frames import LIDAR, CameraImage, Prediction
 
 
 class LidarOnly:

@@ -19,10 +19,9 @@ from typing import Protocol
 
 import numpy as np
 
-from alter.frames import CameraImage, LidarSweep, PoseStamped
+from alter.frames import CameraImage, LidarSweep, PoseStamped, Prediction
 from alter.label_worker import LabelWorker, Ticket
 from alter.labels import ImageLabel, NearToFarLabeler
-from alter.learner import Prediction
 
 Message = PoseStamped | LidarSweep | CameraImage
 

@@ -4,7 +4,8 @@ adaptation period."""
 
 from __future__ import annotations
 
-from alter.learner import LIDAR, AlterLearner, LearnerConfig
+from alter.frames import LIDAR
+from alter.learner import AlterLearner, LearnerConfig
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.pretrain import pretrain

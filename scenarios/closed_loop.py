@@ -8,10 +8,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from alter.config import AlterLabelConfig
-from alter.frames import CameraImage
+from alter.frames import CameraImage, Prediction
 from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
-from alter.learner import Prediction
 from alter.pipeline import AlterPipeline, Learner
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
 from scenarios.blas_threads import single_threaded_blas

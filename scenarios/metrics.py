@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 from scipy.interpolate import griddata
 
+from scenarios.methods import REFERENCES
 from sim.truth import FrameTruth, Traversability
 
 RANGE_BINS = ((10.0, 30.0), (30.0, 50.0), (50.0, 100.0), (100.0, np.inf))
@@ -127,7 +128,7 @@ def frame_miou(filled: np.ndarray, truth: FrameTruth) -> float | None:
 class Scorer:
     """Scores every method's prediction of an evaluated frame against its truth."""
 
-    def __init__(self, methods: list[str], reference: tuple[str, ...] = ("ssl_labels",)) -> None:
+    def __init__(self, methods: list[str], reference: tuple[str, ...] = REFERENCES) -> None:
         self.methods = list(methods)
         self.compared = [m for m in methods if m not in reference]
         self.scores = {m: MethodScore() for m in methods}

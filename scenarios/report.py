@@ -13,14 +13,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from scenarios.methods import COLOURS, LABELS, online  # noqa: E402
 from scenarios.preview import TRAV_RGB  # noqa: E402
 from scenarios.schema import Scenario  # noqa: E402
-
-LABELS = {"alter": "ALTER", "alter_no_ms": "ALTER w/o model selection", "alter_no_adapt": "ALTER w/o adaptation",
-          "lidar_only": "LiDAR-only", "adaptive_svm": "Adaptive SVM", "ssl_labels": "Self-supervised labels*"}
-COLOURS = {"alter": "C0", "alter_no_ms": "C1", "alter_no_adapt": "C2", "lidar_only": "C3", "adaptive_svm": "C4",
-           "ssl_labels": "C7"}
-
 
 FAULT_COLOURS = {"camera_dropout": "k", "mud": "saddlebrown", "frozen_frame": "slategrey", "glare": "gold",
                  "lidar_dropout": "purple", "dead_rings": "purple", "dust": "tan", "odometry_drift": "teal",
@@ -46,7 +41,7 @@ def fault_table(sc: Scenario, metrics: dict) -> str:
     """mIoU-H and LiDAR share per fault window: during, the 15 s after, and the evaluated rest."""
     if "faults" not in metrics:
         return ""
-    methods = [m for m in sc.methods if m != "ssl_labels"]
+    methods = online(sc.methods)
     cols = []
     for w in metrics["faults"]["windows"]:
         for phase in ("during", "after_15s"):

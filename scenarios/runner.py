@@ -17,22 +17,21 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from alter.adaptive_svm import AdaptiveSvm, SvmConfig
-from alter.learner import LIDAR, AlterLearner, LearnerConfig
-from alter.lidar_only import LidarOnly
+from alter.frames import LIDAR
+from alter.learner import LearnerConfig
 from alter.model.device import arithmetic
 from alter.model.encoder import FrozenEncoder
 from alter.model.ensemble import EnsembleConfig
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
+from scenarios.methods import ALTER_FAMILY, METHODS, online
 from scenarios.metrics import Scorer, fill_sparse, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
 from sim.output_dir import publish, staging_dir
 
-ALTER_FAMILY = ("alter", "alter_no_ms", "alter_no_adapt")
 F15_S = 15.0
 RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml")
 """The source whose fingerprint a run records (``metrics.json`` ``code``): everything that can change its figures."""
@@ -54,16 +53,11 @@ def pretrain_config(sc: Scenario) -> LearnerConfig:
 
 
 def build_learners(sc: Scenario, cache: FrameCache, log=print, progress: bool = True) -> dict:
-    """One learner per method of the scenario (the labels themselves need none)."""
+    """One learner per online method of the scenario (``scenarios/methods.py``; the labels need none)."""
     cfg = learner_config(sc)
     heads = (pretrained_heads(sc.pretrained, cache, pretrain_config(sc), log, progress, label_config_for(sc))
              if sc.pretrained else None)
-    make = {"alter": lambda: AlterLearner(cache, cfg, heads),
-            "alter_no_ms": lambda: AlterLearner(cache, dataclasses.replace(cfg, model_selection=False), heads),
-            "alter_no_adapt": lambda: AlterLearner(cache, dataclasses.replace(cfg, adapt=False), heads),
-            "lidar_only": LidarOnly,
-            "adaptive_svm": lambda: AdaptiveSvm(SvmConfig(seed=sc.seed))}
-    return {m: make[m]() for m in sc.methods if m != "ssl_labels"}
+    return {m: METHODS[m].make(sc, cache, cfg, heads) for m in online(sc.methods)}
 
 
 @dataclass
@@ -88,9 +82,9 @@ class RunScoring:
         self.samples: list[dict] = []
         self.sample_times = self._sample_times(n_samples)
         self.first_head: dict[str, float | None] = {m: None for m in sc.methods if m in ALTER_FAMILY}
-        online = [m for m in sc.methods if m != "ssl_labels"]
-        self.fault_scores = [{"during": Scorer(online), "after_15s": Scorer(online)} for _ in sc.faults]
-        self.rest = Scorer(online)
+        handed = online(sc.methods)
+        self.fault_scores = [{"during": Scorer(handed), "after_15s": Scorer(handed)} for _ in sc.faults]
+        self.rest = Scorer(handed)
 
     def _sample_times(self, n: int) -> list[float]:
         w = self.sc.evaluation

@@ -11,6 +11,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from alter.config import CostConfig, LabelConfig
+from scenarios.methods import METHODS as METHOD_TABLE
 from sim.faults.kinds import FAULT_SENSORS, fault_sensor
 from sim.world.biome import BiomeError, load_biome
 from sim.world.limits import MAX_ROUTE_M, WorldSizeError
@@ -19,7 +20,7 @@ from sim.world.terrain_spec import TerrainSpec
 from sim.world.world_size import check_world_size
 from sim.yaml_file import YamlFileError, first_problem, read_budget, read_yaml
 
-METHODS = ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels")
+METHODS = tuple(METHOD_TABLE)
 CATALOG = Path(__file__).parent / "catalog"
 SEED_MAX = 2**32 - 1
 """Largest seed: numpy's generators and MuJoCo take 32-bit seeds."""

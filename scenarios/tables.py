@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.report import LABELS
+from scenarios.methods import LABELS
 from scenarios.schema import load_scenario
 
 TABLES = {

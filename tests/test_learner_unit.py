@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from alter.frames import CameraImage
-from alter.learner import LIDAR, AlterLearner, LearnerConfig
+from alter.frames import LIDAR, CameraImage
+from alter.learner import AlterLearner, LearnerConfig
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig

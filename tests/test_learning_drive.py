@@ -14,8 +14,8 @@ import pytest
 import torch
 
 from alter.adaptive_svm import AdaptiveSvm
-from alter.frames import CameraImage
-from alter.learner import LIDAR, AlterLearner, LearnerConfig
+from alter.frames import LIDAR, CameraImage
+from alter.learner import AlterLearner, LearnerConfig
 from alter.model.encoder import FrozenEncoder
 from alter.model.ensemble import EnsembleConfig
 from alter.model.frame_cache import FrameCache, ModelInput

@@ -1,0 +1,66 @@
+"""The methods a scenario compares, one entry each: how to build it, its family, its name and colour in
+reports, and whether it is a reference (scored, but not an online method a frame is handed to). Adding a
+method is one entry here; the schema, the runner and the reports read this table."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+Factory = Callable[[Any, Any, Any, Any], Any]
+"""(scenario, frame cache, learner config, pretrained heads or None) -> a learner with ``predict``/``add_*``."""
+
+
+@dataclass(frozen=True)
+class Method:
+    display: str
+    colour: str
+    make: Factory | None
+    """None for a reference method, which is scored from what the run produces anyway (the labels)."""
+    alter_family: bool = False
+    """ALTER or an ablation of it: its source (head or LiDAR) and heads are reported."""
+
+    @property
+    def reference(self) -> bool:
+        return self.make is None
+
+
+def _alter(**changes) -> Factory:
+    def make(sc, cache, cfg, heads):
+        from alter.learner import AlterLearner
+
+        return AlterLearner(cache, dataclasses.replace(cfg, **changes), heads)
+    return make
+
+
+def _lidar_only(sc, cache, cfg, heads):
+    from alter.lidar_only import LidarOnly
+
+    return LidarOnly()
+
+
+def _adaptive_svm(sc, cache, cfg, heads):
+    from alter.adaptive_svm import AdaptiveSvm, SvmConfig
+
+    return AdaptiveSvm(SvmConfig(seed=sc.seed))
+
+
+METHODS: dict[str, Method] = {
+    "alter": Method("ALTER", "C0", _alter(), alter_family=True),
+    "alter_no_ms": Method("ALTER w/o model selection", "C1", _alter(model_selection=False), alter_family=True),
+    "alter_no_adapt": Method("ALTER w/o adaptation", "C2", _alter(adapt=False), alter_family=True),
+    "lidar_only": Method("LiDAR-only", "C3", _lidar_only),
+    "adaptive_svm": Method("Adaptive SVM", "C4", _adaptive_svm),
+    "ssl_labels": Method("Self-supervised labels*", "C7", None),
+}
+ALTER_FAMILY = tuple(n for n, m in METHODS.items() if m.alter_family)
+REFERENCES = tuple(n for n, m in METHODS.items() if m.reference)
+LABELS = {n: m.display for n, m in METHODS.items()}
+COLOURS = {n: m.colour for n, m in METHODS.items()}
+
+
+def online(methods: list[str]) -> list[str]:
+    """The methods of a run that are handed frames (not references)."""
+    return [m for m in methods if not METHODS[m].reference]
