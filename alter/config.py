@@ -41,15 +41,15 @@ class FeatureConfig:
     planarity_cell: str = "pillar"
     """[R] "pillar": planarity of a BEV cell's points from the ground to ``planarity_band_m`` above it (the
     issue's "features per cell"; grass blades spread those points in height, a trail does not); "voxel":
-    of each 0.25 m voxel alone (3x3x3 neighbourhood when sparse). Measured separation of trail and grass
-    is far better per pillar, see README."""
+    of each 0.25 m voxel alone (3x3x3 neighbourhood when sparse). Trail and grass separate far better per
+    pillar (docs/method-notes.md)."""
     planarity_band_m: float = 0.5
     planarity_from: str = "sv"
     """[R] l1 >= l2 >= l3 of 2(l2 - l3)/l1 are the singular values of the cell's centred points ("sv": the
     paper's "SVD on the cell's points") or the covariance eigenvalues, their squares ("eig"). Squaring
     sinks the planarity of trail cells whose points lie along one or two scan lines (l2 << l1: most of the
-    trail cells scored medium) below that of short grass made anisotropic by sampling noise. Label mIoU
-    beyond 10 m measured on the same drives, eig -> sv: hill 0.61 -> 0.74, forest 0.64 -> 0.73 (README)."""
+    trail cells scored medium) below that of short grass made anisotropic by sampling noise (label quality
+    under each: docs/benchmarks.md)."""
     filter_radius_m: float = 2.0
     filter_sharpness: float = 5.0
     filter_low_m: float = -3.0

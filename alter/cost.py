@@ -3,7 +3,7 @@
 J = 10 where the pillar's object height f_h >= 1 m, else clip(6 - f_p + f_s, 0, 6) with
 f_p = s_p * max(0, planarity - p_offset) and f_s = s_s * slope (m/m). Planarity lies in [0, 2], so with the
 paper's literal scaling J could never fall below 4; s_p (and p_offset) stretch it so that a planar trail
-costs about 0-1 and grass 4-6 (the values chosen are documented in the config and README). A voxel whose
+costs about 0-1 and grass 4-6 (the values chosen are documented in the config and docs/method-notes.md). A voxel whose
 planarity is unknown (too few points, even pooled) has no cost unless it is an obstacle.
 """
 
