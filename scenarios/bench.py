@@ -18,13 +18,13 @@ import mujoco
 import numpy as np
 
 from sim.drive import Drive, DriveSpec, FrameWithTruth
+from sim.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
 from sim.output_dir import json_output
 from sim.sensors.camera import Camera, CameraSpec
 from sim.sensors.lidar import LidarScan
 from sim.sensors.odometry import OdometrySample
 from sim.truth import frame_truth
 from sim.vehicle.atv import COLLISION_GROUP
-from sim.world.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain import TerrainSpec
 from sim.world.world import World, WorldSpec

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from functools import partial
 from pathlib import Path
-from typing import NoReturn
 
+from scenarios.cli_gate import gate_command
+from scenarios.cli_parser import build_parser
 from sim.output_dir import check_output_dir, check_output_file
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
@@ -218,100 +218,6 @@ def _drive_world(biome: str, seconds: float, seed: int, flags: str, **route_args
     return route
 
 
-def _gate(args: argparse.Namespace) -> int:
-    """Every flag checked before the output directory is (re)made; its marker lists what the gate wrote."""
-    from sim.output_dir import fresh_dir, mark
-
-    out = Path(args.out)
-    check_output_dir(out, args.overwrite)
-    from scenarios import gate_inject, gate_noise
-
-    condition = gate_noise.Condition("as asked", args.sensor_seed, args.threads, args.precision, args.cpu)
-    if args.update and condition != gate_noise.Condition("as asked"):
-        raise ValueError("--update records the nominal run (and measures the nuisances itself): drop --sensor-seed, "
-                         "--threads, --precision and --cpu")
-    names = gate_inject.resolve(args.inject) if args.inject else []
-    fresh_dir(out)
-    try:
-        return _gate_inject(args, names) if names else _gate_check(args, condition)
-    finally:
-        mark(out)
-
-
-def _gate_check(args: argparse.Namespace, condition) -> int:
-    from scenarios import gate, gate_noise
-
-    nominal = condition == gate_noise.Condition("as asked")
-    out = Path(args.out)
-    runs = (gate.run_gate(out, progress=not args.quiet) if nominal
-            else gate_noise.measure(condition, out, progress=not args.quiet)["runs"])
-    if args.update:
-        return _gate_update(runs, out, args.quiet)
-    baseline = gate.load_baseline()
-    checks = gate.orderings(runs, baseline)
-    for what, (ok, numbers) in checks.items():
-        print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
-    current = {n: gate.figures(m) for n, m in runs.items()}
-    problems = gate.compare(baseline, current)
-    broken = gate.broken(baseline, checks)
-    ratio, which = gate.closest(baseline, current)
-    print(f"gate: closest to its tolerance: {which} ({ratio:.2f} of it)")
-    for p in problems:
-        print(f"  REGRESSION {p}")
-    for b in broken:
-        print(f"  REGRESSION (held in the baseline) {b}")
-    print(f"gate: {len(problems)} figure(s) out of tolerance, {len(broken)} ordering(s) broken"
-          if problems or broken else "gate: every figure within tolerance, every ordering holds")
-    return 1 if problems or broken else 0
-
-
-def _gate_update(runs: dict, out: Path, quiet: bool) -> int:
-    from scenarios import gate, gate_noise
-
-    old = _recorded_figures(gate.BASELINE)
-    baseline = gate_noise.record(runs, out, progress=not quiet)
-    gate.write_baseline(baseline)
-    for what, (ok, numbers) in gate.orderings(runs, baseline).items():
-        print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
-    widest = sorted(((s, n, k) for n, f in baseline.spread.items() for k, s in f.items() if s), reverse=True)[:5]
-    print("gate: widest spreads: " + "; ".join(f"{n}: {k} {s:.3f}" for s, n, k in widest))
-    changes = gate.diff_lines(old, baseline.figures)
-    print("\n".join(changes) if changes else "gate: the figures are unchanged")
-    print(f"gate: wrote {gate.BASELINE} ({len(changes)} figure(s) changed, spreads from "
-          f"{len(baseline.nuisances)} nuisance run(s)); commit it with the change")
-    return 0
-
-
-def _recorded_figures(path: Path) -> dict:
-    """The figures of a baseline file of any version (none if there is no file)."""
-    import json
-
-    return json.loads(path.read_text()).get("figures", {}) if path.is_file() else {}
-
-
-def _gate_inject(args: argparse.Namespace, names: list[str]) -> int:
-    from scenarios import gate, gate_inject
-
-    baseline = gate.load_baseline()
-    out = Path(args.out) / "inject"
-    results = []
-    for i, name in enumerate(names, 1):
-        print(f"gate: injected regression {i}/{len(names)}: {name} ({gate_inject.INJECTIONS[name][0]}) ...",
-              flush=True)
-        r = gate_inject.inject(name, baseline, out, progress=not args.quiet)
-        print(f"  {name}: {'caught' if gate_inject.caught(r) else 'NOT CAUGHT'} ({len(r['figures'])} figure(s), "
-              f"{len(r['orderings'])} ordering(s){', ' + r['error'] if r['error'] else ''})", flush=True)
-        for line in (r["figures"][:5] + r["orderings"]):
-            print(f"    {line}")
-        results.append(r)
-        gate_inject.write_summary(results, out)  # after each: a killed run keeps what finished
-    print(gate_inject.summary_md(results))
-    missed = [r["name"] for r in results if not gate_inject.caught(r)]
-    print(f"gate: {len(results) - len(missed)} of {len(results)} injected regressions fail the gate"
-          + (f"; NOT caught: {', '.join(missed)}" if missed else "") + f" (summary: {out / 'summary.md'})")
-    return 1 if missed else 0
-
-
 def _bench(args: argparse.Namespace) -> int:
     if args.json:
         check_output_file(Path(args.json), args.overwrite)
@@ -325,134 +231,8 @@ def _bench(args: argparse.Namespace) -> int:
                      label_process=not args.in_process)
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, with its usage errors on one line (the option and the problem) and exit 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see '{self.prog} --help')\n")
-
-
-def _number(kind: type, lo: float, hi: float, lo_open: bool = False):
-    """An argparse type: a finite ``kind`` (int or float) in [lo, hi] (or (lo, hi] with ``lo_open``)."""
-
-    def parse(text: str):
-        try:
-            v = kind(text)
-        except (ValueError, OverflowError):
-            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}"
-                                             ) from None
-        if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
-            bounds = f"{lo}..{hi}" if kind is int else f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-            raise argparse.ArgumentTypeError(f"{text} is outside {bounds}")
-        return v
-
-    parse.__name__ = kind.__name__
-    return parse
-
-
-SEED = _number(int, 0, 2**32 - 1)
-PIXELS = _number(int, 64, 2048)
-COUNT = _number(int, 1, 10_000)
-PREVIEW_SECONDS = _number(float, 1, 600)
-"""preview and labels drive at ~12 m/s; the world their route lays is checked against its limits too."""
-
-
-def _outputs(p: argparse.ArgumentParser, default: str | None, what: str, required: bool = False) -> None:
-    """``--out`` and ``--overwrite``: an existing non-empty output is refused unless this tool wrote it and
-    the user says ``--overwrite``."""
-    p.add_argument("--out", default=default, required=required, help=what)
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace the output if it exists (only one alter-sim wrote)")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="alter-sim", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    p = sub.add_parser("preview", help="drive a biome and write a contact sheet PNG")
-    p.add_argument("--biome", action="append", required=True,
-                   help="bundled biome name (forest, hill) or a biome YAML path; repeat for several")
-    p.add_argument("--seconds", type=PREVIEW_SECONDS, default=20.0,
-                   help="simulated seconds to drive (at most 600; the world must fit its limits)")
-    _outputs(p, "out/preview", "output directory")
-    p.add_argument("--seed", type=SEED, default=0)
-    p.set_defaults(func=_preview)
-    lab = sub.add_parser("labels", help="run ALTER's near-to-far labelling on a drive; write Fig. 3 and scores")
-    lab.add_argument("--biome", action="append", required=True, help="bundled biome name or YAML path")
-    lab.add_argument("--seconds", type=_number(float, 6, 600), default=30.0,
-                     help="simulated seconds to drive (6-600: labels come 5 s after an image; the world must fit "
-                          "its limits)")
-    _outputs(lab, "out/labels", "output directory")
-    lab.add_argument("--seed", type=SEED, default=0)
-    lab.set_defaults(func=_labels)
-    r = sub.add_parser("run", help="run a scenario (catalog name or YAML path) and write its report")
-    r.add_argument("scenario")
-    r.add_argument("--seed", type=SEED, default=None, help="override the scenario's seed")
-    _outputs(r, None, "run directory (default out/runs/NAME-seedN)")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--label-process", action="store_true",
-                   help="label in a process beside the loop (same metrics; faster with 2 cores or more)")
-    r.set_defaults(func=_run)
-    ls = sub.add_parser("list", help="the scenario catalog, one line each")
-    ls.set_defaults(func=_list)
-    tb = sub.add_parser("tables", help="run the catalog over seeds and write the paper's Tables I-III")
-    tb.add_argument("--seeds", type=_number(int, 1, 100), default=3)
-    tb.add_argument("--workers", type=_number(int, 1, 64), default=1, help="local processes")
-    _outputs(tb, "out/tables", "output directory (its runs/ are kept: see --resume)")
-    tb.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
-    tb.set_defaults(func=_tables)
-    rec = sub.add_parser("record", help="record a drive (images, scans, poses, truth) as a sensor log")
-    rec.add_argument("--biome", required=True, help="bundled biome name (forest, hill) or a biome YAML path")
-    rec.add_argument("--seconds", type=_number(float, 0.5, 3600), default=30.0,
-                     help="simulated seconds to drive")
-    _outputs(rec, None, "log directory (docs/log-format.md)", required=True)
-    rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")
-    rec.add_argument("--width", type=_number(int, 16, 2048), default=512, help="image width (pixels)")
-    rec.add_argument("--height", type=_number(int, 16, 2048), default=384, help="image height (pixels)")
-    rec.add_argument("--hz", type=_number(float, 0.1, 30), default=2.0, help="camera frames per second")
-    rec.add_argument("--speed", type=_number(float, 1, 20), default=12.0, help="autopilot cruise speed (m/s)")
-    rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
-    rec.add_argument("--quiet", action="store_true", help="no progress bar")
-    rec.set_defaults(func=_record)
-    dist = sub.add_parser("distances", help="how far apart sensor logs are in model selection's embedding space")
-    dist.add_argument("log", nargs="+", help="sensor log directories (docs/log-format.md)")
-    dist.add_argument("--window", type=COUNT, default=8, help="query frames (training selection: 8, inference: 10)")
-    dist.add_argument("--step", type=COUNT, default=4, help="frames between query windows")
-    dist.add_argument("--every", type=COUNT, default=1, help="encode every N-th image only")
-    dist.add_argument("--width", type=PIXELS, default=512, help="model input width (pixels)")
-    dist.add_argument("--height", type=PIXELS, default=384, help="model input height before the top-half crop")
-    dist.add_argument("--json", help="also write the table to this file")
-    dist.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
-    dist.add_argument("--quiet", action="store_true", help="no progress bars")
-    dist.set_defaults(func=_distances)
-    g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
-    g.add_argument("--update", action="store_true",
-                   help="rewrite scenarios/ci_baseline.json: the figures and their spread under the nuisances "
-                        "(sensor seeds, threads, precision, CPU kind); about six gate runs")
-    g.add_argument("--inject", action="append", metavar="NAME",
-                   help="run the gate with a deliberate regression (repeatable; 'all': every one) and report "
-                        "what caught it; exits 1 if one was not caught")
-    g.add_argument("--sensor-seed", type=SEED, default=None, help="another seed of the sensors' noise")
-    g.add_argument("--threads", type=_number(int, 1, 256), default=None, help="torch threads (a fresh process)")
-    g.add_argument("--precision", choices=["auto", "fp32", "bf16"], default=None, help="training precision")
-    g.add_argument("--cpu", choices=["native", "avx2"], default="native",
-                   help="avx2: compute as an AVX2-only CPU (on an AVX-512 machine; scenarios/cpu_kind.py)")
-    _outputs(g, "out/gate", "run directories")
-    g.add_argument("--quiet", action="store_true", help="no progress bars")
-    g.set_defaults(func=_gate)
-    b = sub.add_parser("bench", help="measure speeds and print JSON")
-    b.add_argument("what", choices=["sim", "labels", "learn", "gym", "loop"])
-    b.add_argument("--json", help="also write the figures to this file")
-    b.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
-    b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
-    b.add_argument("--scenario", default="forest_seq1", help="loop: the scenario (catalog name or YAML path)")
-    b.add_argument("--seconds", type=_number(float, 0, 7200, lo_open=True), default=None,
-                   help="loop: simulated seconds (longer than the scenario stretches its route)")
-    b.add_argument("--in-process", action="store_true",
-                   help="loop: label in the loop's own process (default: a label process beside it)")
-    b.add_argument("--speed", type=_number(float, 1, 20), default=None,
-                   help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
-    b.set_defaults(func=_bench)
-    return parser
+HANDLERS = {"preview": _preview, "labels": _labels, "run": _run, "list": _list, "tables": _tables, "record": _record,
+            "distances": _distances, "gate": gate_command, "bench": _bench}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -461,7 +241,10 @@ def main(argv: list[str] | None = None) -> int:
 
     single_threaded_blas()
     try:
-        return args.func(args)
+        return HANDLERS[args.handler](args)
+    except BrokenPipeError:  # the reader of stdout went away (``| head``): nothing left to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (ValueError, OSError, RuntimeError, MemoryError) as exc:
         text = " ".join(str(exc).split()) or type(exc).__name__
         print(f"alter-sim {args.command}: error: {text}", file=sys.stderr)

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from alter.labels import NearToFarLabeler  # noqa: E402
 from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep  # noqa: E402
 from scenarios.label_quality import LabelScore  # noqa: E402
-from scenarios.preview import TRAV_RGB  # noqa: E402
+from scenarios.palette import TRAV_RGB  # noqa: E402
 from sim.drive import Drive, DriveSpec, FrameWithTruth  # noqa: E402
 from sim.sensors.lidar import LidarScan  # noqa: E402
 from sim.sensors.odometry import OdometrySample  # noqa: E402

@@ -20,7 +20,8 @@ import numpy as np
 from scipy.interpolate import griddata
 
 from scenarios.methods import REFERENCES
-from sim.truth import FrameTruth, Traversability
+from sim.truth import FrameTruth
+from sim.world.classes import Traversability
 
 RANGE_BINS = ((10.0, 30.0), (30.0, 50.0), (50.0, 100.0), (100.0, np.inf))
 EDGES = (2.5, 7.5)

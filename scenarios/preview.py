@@ -14,13 +14,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from scenarios.palette import TRAV_RGB  # noqa: E402
 from sim.drive import Drive, DriveSpec, FrameWithTruth  # noqa: E402
 from sim.sensors.lidar import LidarScan  # noqa: E402
 from sim.sensors.odometry import OdometrySample  # noqa: E402
 from sim.world.route import drive_route  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
-TRAV_RGB = np.array([[40, 170, 60], [235, 200, 40], [220, 40, 40]], np.uint8)
 """Overlay colours of the low, medium and high classes."""
 
 

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from scenarios.methods import COLOURS, LABELS, online  # noqa: E402
-from scenarios.preview import TRAV_RGB  # noqa: E402
+from scenarios.palette import TRAV_RGB  # noqa: E402
 from scenarios.schema import Scenario  # noqa: E402
 
 FAULT_COLOURS = {"camera_dropout": "k", "mud": "saddlebrown", "frozen_frame": "slategrey", "glare": "gold",

@@ -9,6 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from sim.mjscene import build_model
 from sim.vehicle.atv import (
     CAMERA,
     CHASSIS,
@@ -19,7 +20,6 @@ from sim.vehicle.atv import (
     AtvSpec,
     ackermann,
 )
-from sim.world.mjscene import build_model
 from sim.world.world import World
 
 MJ_TO_CV = np.diag([1.0, -1.0, -1.0])

@@ -20,9 +20,9 @@ import cv2
 import mujoco
 import numpy as np
 
+from sim.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
 from sim.simulator import Simulator
 from sim.world.limits import MAX_MATERIALS, WorldSizeError
-from sim.world.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
 
 
 @dataclass(frozen=True)

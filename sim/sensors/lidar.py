@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.geometry import ray_box_distance
 from sim.sensors import vlp32c
 from sim.world.classes import Surface
 from sim.world.world import World
@@ -167,20 +168,6 @@ class Lidar:
         cos_inc = np.where(diffuse, np.maximum(cos_inc, 0.5), cos_inc)
         p_range = 1.0 / (1.0 + (r / self.spec.half_range_m) ** 4)
         return p_range * (1.0 - np.exp(-cos_inc / self.spec.grazing_scale))
-
-
-def ray_box_distance(T_box_from_frame: np.ndarray, half: np.ndarray, dirs: np.ndarray,
-                     origin: np.ndarray | None = None) -> np.ndarray:
-    """Slab test: distance along unit rays from ``origin`` (default the frame origin) to an oriented box
-    (inf where missed)."""
-    o = T_box_from_frame[:3, 3] if origin is None else T_box_from_frame[:3, :3] @ origin + T_box_from_frame[:3, 3]
-    d = dirs @ T_box_from_frame[:3, :3].T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1 = (-half - o) / d
-        t2 = (half - o) / d
-    near = np.nanmax(np.minimum(t1, t2), axis=1)
-    far = np.nanmin(np.maximum(t1, t2), axis=1)
-    return np.where((far >= np.maximum(near, 0)) & (far > 0), np.maximum(near, 0), np.inf)
 
 
 def _pose(p: np.ndarray, R: np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from sim.truth import cost_from_attributes
+from sim.cost_rules import cost_from_attributes
 from sim.world.world import World
 
 HIGH_COST = 7.5

@@ -1,0 +1,168 @@
+"""The ``alter-sim`` command line's flags: every number parsed finite and within its range, usage errors on
+one line. The commands themselves are ``scenarios/cli.py``'s."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import NoReturn
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its usage errors on one line (the option and the problem) and exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see '{self.prog} --help')\n")
+
+
+def _number(kind: type, lo: float, hi: float, lo_open: bool = False):
+    """An argparse type: a finite ``kind`` (int or float) in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except (ValueError, OverflowError):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}"
+                                             ) from None
+        if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
+            bounds = f"{lo}..{hi}" if kind is int else f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"{text} is outside {bounds}")
+        return v
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
+SEED = _number(int, 0, 2**32 - 1)
+PIXELS = _number(int, 64, 2048)
+COUNT = _number(int, 1, 10_000)
+PREVIEW_SECONDS = _number(float, 1, 600)
+"""preview and labels drive at ~12 m/s; the world their route lays is checked against its limits too."""
+
+
+def _outputs(p: argparse.ArgumentParser, default: str | None, what: str, required: bool = False) -> None:
+    """``--out`` and ``--overwrite``: an existing non-empty output is refused unless this tool wrote it and
+    the user says ``--overwrite``."""
+    p.add_argument("--out", default=default, required=required, help=what)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the output if it exists (only one alter-sim wrote)")
+
+
+def _add_preview(sub) -> None:
+    p = sub.add_parser("preview", help="drive a biome and write a contact sheet PNG")
+    p.add_argument("--biome", action="append", required=True,
+                   help="bundled biome name (forest, hill) or a biome YAML path; repeat for several")
+    p.add_argument("--seconds", type=PREVIEW_SECONDS, default=20.0,
+                   help="simulated seconds to drive (at most 600; the world must fit its limits)")
+    _outputs(p, "out/preview", "output directory")
+    p.add_argument("--seed", type=SEED, default=0)
+    p.set_defaults(handler="preview")
+
+
+def _add_labels(sub) -> None:
+    lab = sub.add_parser("labels", help="run ALTER's near-to-far labelling on a drive; write Fig. 3 and scores")
+    lab.add_argument("--biome", action="append", required=True, help="bundled biome name or YAML path")
+    lab.add_argument("--seconds", type=_number(float, 6, 600), default=30.0,
+                     help="simulated seconds to drive (6-600: labels come 5 s after an image; the world must fit "
+                          "its limits)")
+    _outputs(lab, "out/labels", "output directory")
+    lab.add_argument("--seed", type=SEED, default=0)
+    lab.set_defaults(handler="labels")
+
+
+def _add_run(sub) -> None:
+    r = sub.add_parser("run", help="run a scenario (catalog name or YAML path) and write its report")
+    r.add_argument("scenario")
+    r.add_argument("--seed", type=SEED, default=None, help="override the scenario's seed")
+    _outputs(r, None, "run directory (default out/runs/NAME-seedN)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--label-process", action="store_true",
+                   help="label in a process beside the loop (same metrics; faster with 2 cores or more)")
+    r.set_defaults(handler="run")
+
+
+def _add_list(sub) -> None:
+    ls = sub.add_parser("list", help="the scenario catalog, one line each")
+    ls.set_defaults(handler="list")
+
+
+def _add_tables(sub) -> None:
+    tb = sub.add_parser("tables", help="run the catalog over seeds and write the paper's Tables I-III")
+    tb.add_argument("--seeds", type=_number(int, 1, 100), default=3)
+    tb.add_argument("--workers", type=_number(int, 1, 64), default=1, help="local processes")
+    _outputs(tb, "out/tables", "output directory (its runs/ are kept: see --resume)")
+    tb.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
+    tb.set_defaults(handler="tables")
+
+
+def _add_record(sub) -> None:
+    rec = sub.add_parser("record", help="record a drive (images, scans, poses, truth) as a sensor log")
+    rec.add_argument("--biome", required=True, help="bundled biome name (forest, hill) or a biome YAML path")
+    rec.add_argument("--seconds", type=_number(float, 0.5, 3600), default=30.0,
+                     help="simulated seconds to drive")
+    _outputs(rec, None, "log directory (docs/log-format.md)", required=True)
+    rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")
+    rec.add_argument("--width", type=_number(int, 16, 2048), default=512, help="image width (pixels)")
+    rec.add_argument("--height", type=_number(int, 16, 2048), default=384, help="image height (pixels)")
+    rec.add_argument("--hz", type=_number(float, 0.1, 30), default=2.0, help="camera frames per second")
+    rec.add_argument("--speed", type=_number(float, 1, 20), default=12.0, help="autopilot cruise speed (m/s)")
+    rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
+    rec.add_argument("--quiet", action="store_true", help="no progress bar")
+    rec.set_defaults(handler="record")
+
+
+def _add_distances(sub) -> None:
+    dist = sub.add_parser("distances", help="how far apart sensor logs are in model selection's embedding space")
+    dist.add_argument("log", nargs="+", help="sensor log directories (docs/log-format.md)")
+    dist.add_argument("--window", type=COUNT, default=8, help="query frames (training selection: 8, inference: 10)")
+    dist.add_argument("--step", type=COUNT, default=4, help="frames between query windows")
+    dist.add_argument("--every", type=COUNT, default=1, help="encode every N-th image only")
+    dist.add_argument("--width", type=PIXELS, default=512, help="model input width (pixels)")
+    dist.add_argument("--height", type=PIXELS, default=384, help="model input height before the top-half crop")
+    dist.add_argument("--json", help="also write the table to this file")
+    dist.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
+    dist.add_argument("--quiet", action="store_true", help="no progress bars")
+    dist.set_defaults(handler="distances")
+
+
+def _add_gate(sub) -> None:
+    g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
+    g.add_argument("--update", action="store_true",
+                   help="rewrite scenarios/ci_baseline.json: the figures and their spread under the nuisances "
+                        "(sensor seeds, threads, precision, CPU kind); about six gate runs")
+    g.add_argument("--inject", action="append", metavar="NAME",
+                   help="run the gate with a deliberate regression (repeatable; 'all': every one) and report "
+                        "what caught it; exits 1 if one was not caught")
+    g.add_argument("--sensor-seed", type=SEED, default=None, help="another seed of the sensors' noise")
+    g.add_argument("--threads", type=_number(int, 1, 256), default=None, help="torch threads (a fresh process)")
+    g.add_argument("--precision", choices=["auto", "fp32", "bf16"], default=None, help="training precision")
+    g.add_argument("--cpu", choices=["native", "avx2"], default="native",
+                   help="avx2: compute as an AVX2-only CPU (on an AVX-512 machine; scenarios/cpu_kind.py)")
+    _outputs(g, "out/gate", "run directories")
+    g.add_argument("--quiet", action="store_true", help="no progress bars")
+    g.set_defaults(handler="gate")
+
+
+def _add_bench(sub) -> None:
+    b = sub.add_parser("bench", help="measure speeds and print JSON")
+    b.add_argument("what", choices=["sim", "labels", "learn", "gym", "loop"])
+    b.add_argument("--json", help="also write the figures to this file")
+    b.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
+    b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")
+    b.add_argument("--scenario", default="forest_seq1", help="loop: the scenario (catalog name or YAML path)")
+    b.add_argument("--seconds", type=_number(float, 0, 7200, lo_open=True), default=None,
+                   help="loop: simulated seconds (longer than the scenario stretches its route)")
+    b.add_argument("--in-process", action="store_true",
+                   help="loop: label in the loop's own process (default: a label process beside it)")
+    b.add_argument("--speed", type=_number(float, 1, 20), default=None,
+                   help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
+    b.set_defaults(handler="bench")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="alter-sim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances, _add_gate,
+                _add_bench):
+        add(sub)
+    return parser
