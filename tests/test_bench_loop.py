@@ -13,7 +13,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from scenarios.bench_loop import STAGES, MemoryTrace, children_rss_mb, loop_scenario
+from scenarios.bench.loop import STAGES, MemoryTrace, children_rss_mb, loop_scenario
 from scenarios.schema import ScenarioError
 from scenarios.stage_clock import StageClock
 

@@ -19,7 +19,7 @@ from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig, evaluate, train_cycle
 from scenarios.adaptation import adaptation_gain
 from scenarios.adapters import to_image
-from scenarios.bench import peak_rss_mb
+from scenarios.bench.common import peak_rss_mb
 from sim.drive import Drive, DriveSpec, FrameWithTruth
 from sim.world.route import RouteSpec, Segment
 from sim.world.world import World, WorldSpec

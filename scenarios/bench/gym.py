@@ -11,7 +11,7 @@ import time
 import gymnasium as gym
 
 import sim  # noqa: F401  (registers the environments)
-from scenarios.bench import peak_rss_mb
+from scenarios.bench.common import peak_rss_mb
 from sim.vehicle.driver import PurePursuitDriver
 
 

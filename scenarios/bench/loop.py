@@ -23,7 +23,7 @@ from alter.labels import NearToFarLabeler
 from alter.learner import AlterLearner
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
-from scenarios.bench import peak_rss_mb
+from scenarios.bench.common import peak_rss_mb
 from scenarios.closed_loop import FrameRecord
 from scenarios.pretrained import pretrained_heads
 from scenarios.schema import Scenario, load_scenario, validate_scenario
