@@ -37,8 +37,8 @@ class Ticket:
 
 
 class LabelWorker:
-    """A ``NearToFarLabeler`` in a child process; ``add_sweep`` returns a ticket for the labels that sweep
-    makes ready. ``init`` (a module-level function) runs first in the child, e.g. to set thread pools."""
+    """A ``NearToFarLabeler`` in a child process; ``submit`` returns a ticket for the labels a sweep makes
+    ready. ``init`` (a module-level function) runs first in the child, e.g. to set thread pools."""
 
     def __init__(self, T_base_lidar: np.ndarray, config: AlterLabelConfig = AlterLabelConfig(),
                  init: Callable[[], None] | None = None) -> None:
@@ -78,7 +78,11 @@ class LabelWorker:
         """Odometry goes over with the next sweep or image (the labeler only reads it then)."""
         self._poses.append(sample)
 
-    def add_sweep(self, sweep: LidarSweep) -> Ticket:
+    deferred = True
+    """The labels of a sweep come back later: ``submit`` returns a ticket that ``result`` waits for."""
+
+    def submit(self, sweep: LidarSweep) -> Ticket:
+        """Send a sweep to the child; a ticket for the labels it makes ready."""
         return self._send("sweep", sweep)
 
     def add_image(self, image: CameraImage) -> None:

@@ -103,6 +103,22 @@ class NearToFarLabeler:
         """Queue an image for labelling once the map reaches its time plus the delay."""
         self.pending.append(image)
 
+    deferred = False
+    """The labels of a sweep come back at once (a ``LabelWorker`` answers later)."""
+
+    def submit(self, sweep: LidarSweep) -> list[tuple[CameraImage, ImageLabel]]:
+        """Insert a sweep; the labels it made ready, which ``result`` hands back as they are (the interface
+        ``alter.pipeline`` drives this labeler and a ``LabelWorker`` through)."""
+        self.add_sweep(sweep)
+        return self.ready()
+
+    @staticmethod
+    def result(labels: list[tuple[CameraImage, ImageLabel]]) -> list[tuple[CameraImage, ImageLabel]]:
+        return labels
+
+    def close(self) -> None:
+        """Nothing runs beside it: nothing to stop."""
+
     def ready(self) -> list[tuple[CameraImage, ImageLabel]]:
         """Labels of the queued images whose delay has passed, oldest first."""
         done = [im for im in self.pending if im.t + self.config.labels.delay_s <= self.map.time]

@@ -9,8 +9,7 @@ with the same times as with a direct labeler, only later; as nothing a learner p
 label before its ``publication_delay_s`` (ALTER: the head it trains serves 10 s later), every prediction is
 the same while the lag stays under the shortest such delay. By default the lag is 3 s, or half the shortest
 delay where that is less: 0 with the Adaptive SVM, which predicts with each label at once (the loop then
-waits at every image for the labels of the sweeps before it). Measured on 2 cores (loop benchmark, ALTER
-alone, back to back): real-time factor 0.995 / 1.017 / 1.045 with a lag of 1 / 2 / 3 s, the same metrics."""
+waits at every image for the labels of the sweeps before it). What each lag costs: docs/loop-bench.md."""
 
 from __future__ import annotations
 
@@ -20,8 +19,7 @@ from typing import Protocol
 import numpy as np
 
 from alter.frames import CameraImage, LidarSweep, PoseStamped, Prediction
-from alter.label_worker import LabelWorker, Ticket
-from alter.labels import ImageLabel, NearToFarLabeler
+from alter.labels import ImageLabel
 
 Message = PoseStamped | LidarSweep | CameraImage
 
@@ -40,10 +38,29 @@ class Learner(Protocol):
     def predict(self, image: CameraImage, now: float, lidar_view) -> Prediction: ...
 
 
+class Labeler(Protocol):
+    """What the pipeline needs of a labeler: ``alter.labels.NearToFarLabeler`` in this process, or
+    ``alter.label_worker.LabelWorker`` beside it (``deferred``: its answers come later)."""
+
+    deferred: bool
+
+    def add_pose(self, sample: PoseStamped) -> None: ...
+
+    def submit(self, sweep: LidarSweep) -> object: ...
+
+    def result(self, answer: object) -> list[tuple[CameraImage, ImageLabel]]: ...
+
+    def add_image(self, image: CameraImage) -> None: ...
+
+    def lidar_only(self, image: CameraImage) -> ImageLabel: ...
+
+    def close(self) -> None: ...
+
+
 class AlterPipeline:
     """Feed odometry, sweeps and images in time order; ``add_image`` returns every learner's prediction."""
 
-    def __init__(self, labeler: NearToFarLabeler | LabelWorker, learners: dict[str, Learner],
+    def __init__(self, labeler: Labeler, learners: dict[str, Learner],
                  label_lag_s: float | None = None) -> None:
         limit = min((float(getattr(m, "publication_delay_s", 0.0)) for m in learners.values()), default=np.inf)
         if label_lag_s is None:
@@ -54,8 +71,8 @@ class AlterPipeline:
         self.labeler, self.learners, self.label_lag_s = labeler, learners, label_lag_s
         self.now = -np.inf
         self._last: dict[str, float] = {}
-        self._due: deque[tuple[float, Ticket | list]] = deque()
-        """(time they became ready, the labels or the ticket for them) of each sweep, not yet handed on."""
+        self._due: deque[tuple[float, object]] = deque()
+        """(time they became ready, the labeler's answer for them) of each sweep, not yet handed on."""
         self.labels: list[tuple[CameraImage, ImageLabel]] = []
         """Labels that became ready since the last ``take_labels`` (for scoring the labels themselves)."""
 
@@ -74,19 +91,16 @@ class AlterPipeline:
     def add_sweep(self, sweep: LidarSweep) -> None:
         """Insert a sweep, then hand every label that became ready to every learner."""
         self._clock("lidar", sweep.t_end)
-        if isinstance(self.labeler, LabelWorker):
-            self._due.append((self.now, self.labeler.add_sweep(sweep)))
-            return
-        self.labeler.add_sweep(sweep)
-        self._due.append((self.now, self.labeler.ready()))
-        self._deliver()
+        self._due.append((self.now, self.labeler.submit(sweep)))
+        if not self.labeler.deferred:
+            self._deliver()
 
     def _deliver(self, until: float = np.inf) -> None:
         """Hand every label made ready by ``until`` (s) to every learner, in order, with the time it became
         ready."""
         while self._due and self._due[0][0] <= until:
             now, ready = self._due.popleft()
-            for image, label in (self.labeler.result(ready) if isinstance(ready, Ticket) else ready):
+            for image, label in self.labeler.result(ready):
                 self.labels.append((image, label))
                 for learner in self.learners.values():
                     learner.add_label(image, label.cost, now)
@@ -94,7 +108,7 @@ class AlterPipeline:
     def add_image(self, image: CameraImage) -> dict[str, Prediction]:
         """Queue the image for labelling and return each learner's prediction for it."""
         self._clock("camera", image.t)
-        self._deliver(image.t - self.label_lag_s if isinstance(self.labeler, LabelWorker) else np.inf)
+        self._deliver(image.t - self.label_lag_s if self.labeler.deferred else np.inf)
         self.labeler.add_image(image)
         view: list[np.ndarray] = []
 
@@ -133,5 +147,4 @@ class AlterPipeline:
 
     def close(self) -> None:
         """Stop the labeler's process, if it has one."""
-        if isinstance(self.labeler, LabelWorker):
-            self.labeler.close()
+        self.labeler.close()

@@ -64,13 +64,13 @@ def _sweep(t: float) -> LidarSweep:
 def test_an_error_on_the_worker_reaches_the_caller():
     worker = LabelWorker(np.eye(4))
     with pytest.raises(ValueError, match="before any odometry"):
-        worker.result(worker.add_sweep(_sweep(1.0)))
+        worker.result(worker.submit(_sweep(1.0)))
     worker.close()
     worker = LabelWorker(np.eye(4))
     worker.add_pose(PoseStamped(1.0, np.eye(4)))
     worker.add_pose(PoseStamped(1.0, np.eye(4)))
     with pytest.raises(ValueError, match="went backwards or repeated"):
-        worker.result(worker.add_sweep(_sweep(1.1)))
+        worker.result(worker.submit(_sweep(1.1)))
     worker.close()
 
 
@@ -78,7 +78,7 @@ def test_the_worker_labels_and_reports_its_time():
     worker = LabelWorker(np.eye(4))
     for k in range(30):
         worker.add_pose(PoseStamped(0.1 * k, np.eye(4)))
-    tickets = [worker.add_sweep(_sweep(0.1 * k)) for k in range(2, 30)]
+    tickets = [worker.submit(_sweep(0.1 * k)) for k in range(2, 30)]
     assert all(worker.result(t) == [] for t in tickets)  # no images: nothing to label
     worker.close()
     assert worker.stats["busy_s"] > 0 and worker.stats["cpu_s"] > 0
@@ -91,7 +91,7 @@ def test_the_label_process_loads_neither_torch_nor_mujoco():
     worker = LabelWorker(np.eye(4), init=label_process_threads)
     for k in range(3):
         worker.add_pose(PoseStamped(0.1 * k, np.eye(4)))
-    assert worker.result(worker.add_sweep(_sweep(0.2))) == []  # it is past its start-up
+    assert worker.result(worker.submit(_sweep(0.2))) == []  # it is past its start-up
     maps = Path(f"/proc/{worker.pid}/maps").read_text()
     worker.close()
     assert "libtorch" not in maps and "mujoco" not in maps
@@ -112,7 +112,7 @@ def test_large_answers_never_block_a_caller_that_keeps_sending():
             t = 0.1 * k
             worker.add_pose(PoseStamped(t, np.eye(4)))
             pts = rng.uniform([-30, -30, -1], [30, 30, 2], (50_000, 3)).astype(np.float32)
-            tickets.append(worker.add_sweep(LidarSweep(t - 0.1, t, pts, np.linspace(0, 0.1, 50_000, dtype=np.float32))))
+            tickets.append(worker.submit(LidarSweep(t - 0.1, t, pts, np.linspace(0, 0.1, 50_000, dtype=np.float32))))
             if k % 7 == 0:
                 worker.add_image(CameraImage(t, np.zeros((384, 512, 3), np.uint8), K, cam))
         done.extend(label for t in tickets for _, label in worker.result(t))

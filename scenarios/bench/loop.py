@@ -57,7 +57,7 @@ def _targets() -> list[tuple[object, str, str]]:
     return [(Simulator, "step", "physics"), (Drive, "_control", "physics"), (Camera, "render", "render"),
             (Lidar, "scan", "lidar"), (sim.drive, "frame_truth", "truth"),
             (NearToFarLabeler, "add_sweep", "labelling"), (NearToFarLabeler, "ready", "labelling"),
-            (LabelWorker, "add_sweep", "labelling"), (LabelWorker, "add_image", "labelling"),
+            (LabelWorker, "submit", "labelling"), (LabelWorker, "add_image", "labelling"),
             (LabelWorker, "result", "labelling"),
             (AlterLearner, "add_label", "training"), (AlterLearner, "predict", "inference"),
             (NearToFarLabeler, "lidar_only", "inference"), (FrameCache, "encode", "encoder"),
