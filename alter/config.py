@@ -87,9 +87,8 @@ class CostConfig:
 
     h_thresh_m: float = 1.0
     s_p: float = 6.0
-    """[R] with p_offset, maps the measured pillar planarity of trail (median 1.2) to J ~ 0 and of grass
-    (median 0.3) to J ~ 6, the low/medium boundary J = 2.5 at planarity 0.83; the paper's literal s_p = 1,
-    p_offset = 0 can never give a low cost."""
+    """[R] with p_offset, maps the pillar planarity of trail to J ~ 0 and of grass to J ~ 6 (the measured
+    medians: docs/method-notes.md); the paper's literal s_p = 1, p_offset = 0 can never give a low cost."""
     s_s: float = 1.0
     p_offset: float = 0.25
     """[R] f_p = s_p * max(0, planarity - p_offset)."""

@@ -2,13 +2,7 @@
 sent over a pipe in order and run there, so the caller drives on while sweeps are inserted and labels cast,
 on another core and without sharing Python's lock. The labeler sees the same calls in the same order as when
 called directly, so its labels are the same, bit for bit; only when the caller gets them changes
-(``AlterPipeline`` hands them on a set lag later).
-
-Measured on the 2-core machine this was built on (loop benchmark, forest_seq1, back-to-back runs), it pays
-there once the loop no longer waits for every image's labels (``AlterPipeline``'s label lag) and the thread
-pools leave the cores to the busy threads (one BLAS and one Open3D thread in this process, one torch thread
-for the loop's frames beside the training thread): real-time factor 0.605 and 0.599 against 0.565 labelling
-in-process, the same metrics. Before those two changes it was 0.44 against 0.62 in-process."""
+(``AlterPipeline`` hands them on a set lag later). When it pays, and what it costs: docs/loop-bench.md."""
 
 from __future__ import annotations
 

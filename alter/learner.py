@@ -87,8 +87,7 @@ def shows_anything(pixels: np.ndarray, min_std: float) -> bool:
 
 def training_threads() -> int:
     """Torch threads a training cycle runs on: all of the caller's but one, at least one, so the loop keeps a
-    core while a cycle trains (on 2 cores, cycles on 2 threads cost the loop ~1 core-s per simulated second
-    more CPU and cut its real-time factor from 0.62 to 0.50, for the same accuracy)."""
+    core while a cycle trains (what the other choice cost: docs/loop-bench.md)."""
     return max(1, torch.get_num_threads() - 1)
 
 
@@ -104,8 +103,7 @@ def _training_worker() -> ThreadPoolExecutor:
 
 def inference_threads() -> int:
     """Torch threads the caller's own work (encoding and decoding frames) keeps while a cycle trains beside it:
-    the ones the training thread leaves. On 2 cores, encoding on 2 threads next to the training thread took
-    ~150 ms a frame instead of ~40 ms on 1: each parallel region waited on the core the trainer held."""
+    the ones the training thread leaves (more would wait on the core the trainer holds: docs/loop-bench.md)."""
     return max(1, torch.get_num_threads() - training_threads())
 
 
