@@ -23,9 +23,10 @@ from alter.frames import LIDAR, CameraImage, Prediction
 from alter.model.buffers import BufferBuilder, BufferConfig
 from alter.model.decoder import DEFAULT_WIDTHS, UNetDecoder
 from alter.model.device import autocast
+from alter.model.encoded import EncodedFrame
 from alter.model.ensemble import Ensemble, EnsembleConfig, Head, Published, cosine_distance
 from alter.model.frame_cache import FrameCache
-from alter.model.trainer import EncodedFrame, TrainConfig, train_cycle, update_usable
+from alter.model.trainer import TrainConfig, train_cycle, update_usable
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from alter.model.buffers import BufferBuilder
-from alter.model.trainer import EncodedFrame
+from alter.model.encoded import EncodedFrame
 
 
 def _frame(t: float) -> EncodedFrame:

@@ -6,9 +6,10 @@ import numpy as np
 import torch
 
 from alter.model.decoder import UNetDecoder
+from alter.model.encoded import EncodedFrame, encode
 from alter.model.encoder import FrozenEncoder
 from alter.model.ensemble import Ensemble
-from alter.model.trainer import EncodedFrame, TrainConfig, encode, train_cycle, update_usable
+from alter.model.trainer import TrainConfig, train_cycle, update_usable
 
 
 def _frames(encoder: FrozenEncoder, n: int, seed: int) -> list[EncodedFrame]:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from alter.model.trainer import EncodedFrame
+from alter.model.encoded import EncodedFrame
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ import torch
 
 from alter.frames import CameraImage
 from alter.model.device import autocast, resolve_precision
+from alter.model.encoded import EncodedFrame, encode
 from alter.model.encoder import FrozenEncoder
-from alter.model.trainer import EncodedFrame, encode
 
 
 @dataclass(frozen=True)

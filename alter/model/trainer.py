@@ -1,18 +1,16 @@
-"""Training cycles: the frozen encoder's features are computed once per frame and cached; a cycle trains one
-head's decoder on a buffer's frames for a budget of optimizer steps (deterministic) or, in real-time mode,
-of wall seconds; afterwards a head is usable when its loss on the last 20 s of labelled frames is under
-L_usable."""
+"""Training cycles: a cycle trains one head's decoder on a buffer's encoded frames (``encoded.py``) for a
+budget of optimizer steps (deterministic) or, in real-time mode, of wall seconds; afterwards a head is usable
+when its loss on the last 20 s of labelled frames is under L_usable."""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
 
-import numpy as np
 import torch
 
 from alter.model.device import autocast, resolve_precision
-from alter.model.encoder import FrozenEncoder, normalise
+from alter.model.encoded import EncodedFrame
 from alter.model.ensemble import Head
 from alter.model.loss import masked_mfb_mse, mfb_weights
 
@@ -36,28 +34,8 @@ class TrainConfig:
         resolve_precision(self.precision, torch.device("cpu"))
 
 
-@dataclass
-class EncodedFrame:
-    """One frame's cached encoder features (list of (C,h,w)), embedding (1280,) and label (H,W, NaN holes)."""
-
-    t: float
-    feats: list[torch.Tensor]
-    embedding: torch.Tensor
-    label: torch.Tensor | None = None
-
-
-@torch.no_grad()
-def encode(encoder: FrozenEncoder, images: np.ndarray) -> tuple[list[torch.Tensor], torch.Tensor]:
-    """(B,H,W,3) uint8 top-half crops -> batched features and (B,1280) embeddings."""
-    device = next(encoder.parameters()).device
-    x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).to(device)
-    feats = encoder(normalise(x))
-    return feats, FrozenEncoder.embedding(feats[-1])
-
-
 def _stack(frames: list[EncodedFrame]) -> tuple[list[torch.Tensor], torch.Tensor]:
-    """Batched features in channels-last layout (oneDNN's fast path for these convolutions: a training step
-    at 512x192 takes ~0.24 s instead of ~0.30 s here) and the labels."""
+    """Batched features in channels-last layout (oneDNN's fast path for these convolutions) and the labels."""
     feats = [torch.stack([f.feats[i] for f in frames]).contiguous(memory_format=torch.channels_last)
              for i in range(len(frames[0].feats))]
     return feats, torch.stack([f.label for f in frames])
