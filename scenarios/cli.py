@@ -10,7 +10,7 @@ from pathlib import Path
 
 from scenarios.cli_gate import gate_command
 from scenarios.cli_parser import build_parser
-from sim.output_dir import check_output_dir, check_output_file
+from sim.output_dir import check_output_dir, check_output_file, write_atomically
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
@@ -36,7 +36,7 @@ def _preview(args: argparse.Namespace) -> int:
             out = run_preview(biome, args.seconds, tmp, seed=args.seed)
             print(f"preview: made {Path(args.out) / out.name}", flush=True)
 
-    _publish_dir(Path(args.out), write)
+    write_atomically(Path(args.out), write)
     print(f"preview: wrote {args.out}", flush=True)
     return 0
 
@@ -55,24 +55,9 @@ def _labels(args: argparse.Namespace) -> int:
             out = run_labels(biome, tmp, seconds=args.seconds, seed=args.seed)
             print(f"labels: made {Path(args.out) / out.name} and its scores beside it", flush=True)
 
-    _publish_dir(Path(args.out), write)
+    write_atomically(Path(args.out), write)
     print(f"labels: wrote {args.out}", flush=True)
     return 0
-
-
-def _publish_dir(out: Path, write) -> None:
-    """``write`` into a hidden sibling of ``out``; rename it into place only when every piece was written."""
-    import shutil
-
-    from sim.output_dir import publish, staging_dir
-
-    tmp = staging_dir(out)
-    try:
-        write(tmp)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    publish(tmp, out)
 
 
 def _run(args: argparse.Namespace) -> int:

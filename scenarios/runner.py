@@ -7,7 +7,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import platform
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -30,7 +29,7 @@ from scenarios.metrics import Scorer, fill_sparse, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
-from sim.output_dir import publish, staging_dir
+from sim.output_dir import write_atomically
 
 F15_S = 15.0
 RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml")
@@ -219,20 +218,8 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
             metrics["methods"][m]["cycles"] = [{"t": round(c.t_ready, 1), "head": c.head_id, "new": c.new_head,
                                                 "distances": [round(d, 3) for d in c.distances],
                                                 "usable_loss": round(c.usable_loss, 3)} for c in learners[m].cycles]
-    _write_atomically(out_dir, lambda tmp: write_report(tmp, sc, metrics, scoring))
+    write_atomically(out_dir, lambda tmp: write_report(tmp, sc, metrics, scoring))
     return metrics
-
-
-def _write_atomically(out_dir: Path, write) -> None:
-    """``write`` into a hidden sibling, then rename it to ``out_dir`` (replacing only a run directory this
-    tool wrote)."""
-    tmp = staging_dir(out_dir)
-    try:
-        write(tmp)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    publish(tmp, out_dir)
 
 
 def metrics_json(metrics: dict) -> str:

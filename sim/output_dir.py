@@ -198,3 +198,15 @@ def publish(tmp: Path, out: Path) -> None:
             shutil.rmtree(old, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_atomically(out: Path, write) -> None:
+    """``write(tmp)`` into a hidden sibling of ``out``, then publish it as ``out`` (replacing only what this
+    tool wrote); nothing of it is left behind if ``write`` fails."""
+    tmp = staging_dir(out)
+    try:
+        write(tmp)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    publish(tmp, out)

@@ -20,7 +20,7 @@ from sim.world.biome import Biome
 from sim.world.classes import Surface
 from sim.world.route import Trail
 from sim.world.terrain_spec import TerrainSpec as TerrainSpec  # re-exported: where it was
-from sim.world.tiles import tile_grid
+from sim.world.tiles import TileGrid, tile_grid
 
 
 @dataclass
@@ -165,11 +165,13 @@ def _banks(
 
 
 def build_terrain(
-    trail: Trail, biomes: list[Biome], rng: np.random.Generator, spec: TerrainSpec | None = None
+    trail: Trail, biomes: list[Biome], rng: np.random.Generator, spec: TerrainSpec | None = None,
+    grid: TileGrid | None = None,
 ) -> Terrain:
-    """Generate the heightmap, grade the trail into it, and classify every cell."""
+    """Generate the heightmap, grade the trail into it, and classify every cell (``grid``: the trail's tile
+    grid when the caller has it already, as ``World`` has from sizing the world)."""
     spec = TerrainSpec() if spec is None else spec
-    grid = tile_grid(trail.xy, spec)
+    grid = tile_grid(trail.xy, spec) if grid is None else grid
     lo, ntr, ntc, tiles = grid.lo, grid.rows, grid.cols, grid.tiles
     ny, nx = ntr * spec.tile_cells + 1, ntc * spec.tile_cells + 1
     x, y = np.meshgrid(lo[0] + np.arange(nx) * spec.cell_m, lo[1] + np.arange(ny) * spec.cell_m)

@@ -137,10 +137,11 @@ class World:
         seeds = world_seeds(spec.seed)
         by_name = {seg.biome: load_biome(seg.biome) for seg in spec.route.segments}
         # before any building (a camera's renderer has its own limit: checked where a scene is drawn)
-        self.trail: Trail = check_world_size(spec.route, spec.terrain, spec.seed, by_name, rendered=False)
+        self.trail: Trail
+        self.trail, grid = check_world_size(spec.route, spec.terrain, spec.seed, by_name, rendered=False)
         self.biomes: list[Biome] = [by_name[n] for n in self.trail.biome_names]
         self.terrain: Terrain = build_terrain(self.trail, self.biomes, np.random.default_rng(seeds[1]),
-                                              spec.terrain)
+                                              spec.terrain, grid)
         self.parts: list[ObjectPart] = build_objects(np.random.default_rng(seeds[2]), self.terrain, self.biomes)
         self.texture_seed = seeds[3]
         self.triangles = assemble_triangles(self.terrain, self.parts, self.biomes)

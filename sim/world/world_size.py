@@ -9,7 +9,7 @@ import numpy as np
 from sim.world.limits import check_biome_count, check_grid, check_objects, check_renderable, check_route_length
 from sim.world.route import RouteSpec, Trail, build_trail
 from sim.world.terrain_spec import TerrainSpec
-from sim.world.tiles import tile_grid
+from sim.world.tiles import TileGrid, tile_grid
 
 
 def world_seeds(seed: int) -> list[np.random.SeedSequence]:
@@ -23,10 +23,10 @@ def world_trail(route: RouteSpec, seed: int) -> Trail:
 
 
 def check_world_size(route: RouteSpec, terrain: TerrainSpec, seed: int, biomes: dict, rendered: bool = True,
-                     what: str = "route") -> Trail:
-    """The world's trail, after checking that the world fits every limit (``biomes``: name -> Biome of each
-    segment; ``rendered``: a camera will draw it, so MuJoCo's material limit applies too); raises
-    WorldSizeError naming ``what`` otherwise."""
+                     what: str = "route") -> tuple[Trail, TileGrid]:
+    """The world's trail and tile grid, after checking that the world fits every limit (``biomes``: name ->
+    Biome of each segment; ``rendered``: a camera will draw it, so MuJoCo's material limit applies too);
+    raises WorldSizeError naming ``what`` otherwise."""
     length = check_route_length((seg.length_m for seg in route.segments), what)
     check_biome_count(len(biomes), what)
     trail = world_trail(route, seed)
@@ -36,4 +36,4 @@ def check_world_size(route: RouteSpec, terrain: TerrainSpec, seed: int, biomes: 
         check_renderable(len(grid.tiles), len(biomes), length, what)
     tile_m = terrain.cell_m * terrain.tile_cells
     check_objects(len(grid.tiles) * tile_m**2, [biomes[s.biome] for s in route.segments], what)
-    return trail
+    return trail, grid
