@@ -83,7 +83,7 @@ def _distances(args: argparse.Namespace) -> int:
     from alter.log import LogError, SensorLog
     from sim.output_dir import json_output
 
-    if args.json:
+    if args.json is not None:  # an empty --json is refused, not ignored
         check_output_file(Path(args.json), args.overwrite)
     try:
         logs = [SensorLog(p) for p in args.log]  # every log checked before the encoder loads
@@ -204,7 +204,7 @@ def _drive_world(biome: str, seconds: float, seed: int, flags: str, **route_args
 
 
 def _bench(args: argparse.Namespace) -> int:
-    if args.json:
+    if args.json is not None:  # an empty --json is refused, not ignored
         check_output_file(Path(args.json), args.overwrite)
         if args.what == "loop":  # its memory trace so far is kept beside the figures
             json_path = Path(args.json)
