@@ -10,7 +10,7 @@ PYTEST_WORKERS ?= -n 2 --dist loadscope
 export MUJOCO_GL ?= osmesa
 export PYOPENGL_PLATFORM ?= osmesa
 
-.PHONY: setup system-deps demo test test-avx2 test-all bench lint clean update-baseline
+.PHONY: setup system-deps demo test test-avx2 test-all fuzz bench lint clean update-baseline
 
 setup: $(STAMP)
 
@@ -41,6 +41,10 @@ test: setup
 
 test-avx2: setup
 	$(BIN)/python -m scenarios.cpu_kind avx2 $(BIN)/python -m pytest -q $(PYTEST_WORKERS)
+
+fuzz: setup
+	HYPOTHESIS_PROFILE=explore $(BIN)/python -m pytest -q $(PYTEST_WORKERS) tests/test_input_fuzz.py \
+		tests/test_scenario_fuzz.py tests/test_env_inputs.py tests/test_log_reader.py
 
 test-all: setup
 	$(BIN)/python -m pytest -q $(PYTEST_WORKERS) -m "slow or not slow"

@@ -8,6 +8,7 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import pytest  # noqa: E402
 import yaml  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 from scenarios.blas_threads import single_threaded_blas  # noqa: E402
 from sim.world.biome import resolve_biome_path  # noqa: E402
@@ -16,6 +17,11 @@ from sim.world.terrain import TerrainSpec  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
 single_threaded_blas()  # as the command line runs, so the tests time and compute what users get
+# make test draws the same fuzzed inputs every run, so CI cannot pass or fail by the luck of the draw; make fuzz
+# (HYPOTHESIS_PROFILE=explore) draws new ones each run to find what the fixed draw misses.
+settings.register_profile("ci", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 SMALL_TERRAIN = TerrainSpec(corridor_m=70.0)
 
 

@@ -85,7 +85,8 @@ def test_truncated_and_binary_biome_files_fail_on_one_line(tmp_path, cut, junk):
 
 COMMANDS = {"run": ["SCENARIO"], "preview": ["--biome", "BIOME"], "labels": ["--biome", "BIOME"],
             "record": ["--biome", "BIOME"], "tables": [], "gate": [], "distances": ["LOG"],
-            "bench": ["sim", "--json", "TRAP"]}
+            "bench": ["sim"]}
+JSON_OUT = ("bench", "distances")  # the commands whose output is a --json file; the rest write to --out
 FLAGS = ["--seconds", "--seed", "--width", "--height", "--hz", "--speed", "--window", "--step", "--every",
          "--seeds", "--workers", "--threads", "--sensor-seed", "--precision", "--cpu", "--inject", "--biome",
          "--out", "--json", "--overwrite", "--resume", "--quiet", "--bogus"]
@@ -98,8 +99,9 @@ VALUES = st.one_of(st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e30", "1"
 @given(command=st.sampled_from(sorted(COMMANDS)), flags=st.lists(st.tuples(st.sampled_from(FLAGS), VALUES),
                                                                  max_size=4), positional=VALUES)
 def test_junk_command_lines_exit_2_on_one_line_without_work(tmp_path, command, flags, positional):
-    """Every output points at a directory the user owns, so a command line that parses is still refused
-    before it can do any work; whatever the junk, one line and exit 2, and the user's file stays."""
+    """Every output points at a directory the user owns (named last, so no fuzzed flag before it can point it
+    elsewhere), so a command line that parses is still refused before it can do any work; whatever the junk,
+    one line and exit 2, and the user's file stays."""
     trap = tmp_path / "trap"
     trap.mkdir(exist_ok=True)
     (trap / "keep.txt").write_text("mine")
@@ -107,9 +109,7 @@ def test_junk_command_lines_exit_2_on_one_line_without_work(tmp_path, command, f
     argv = [command] + [fill.get(a, a) for a in COMMANDS[command]]
     for flag, value in flags:
         argv += [flag] if flag in ("--overwrite", "--resume", "--quiet") else [flag, fill.get(value, value)]
-    argv += [] if command in ("bench", "distances") else ["--out", str(trap)]
-    if command == "distances":
-        argv += ["--json", str(trap)]  # a directory: refused as a --json file whatever the flags
+    argv += ["--json" if command in JSON_OUT else "--out", str(trap)]  # a --json directory is refused too
     err = io.StringIO()
     with memory_cap(), contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         try:
