@@ -97,9 +97,17 @@ def _training_worker() -> ThreadPoolExecutor:
     rather than compete for the cores."""
     n = training_threads()
     if n not in _WORKERS:
-        _WORKERS[n] = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=torch.set_num_threads,
+        _WORKERS[n] = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=_pin_threads,
                                          initargs=(n,))
     return _WORKERS[n]
+
+
+def _pin_threads(n: int) -> None:
+    """Put this thread's torch ops on ``n`` threads for good. Torch sizes a new thread lazily, at its first
+    op, from the count last set by any thread; asking for the count first makes that happen now, so the set
+    below sticks (without it the trainer ran on whatever count the caller held at that moment)."""
+    torch.get_num_threads()
+    torch.set_num_threads(n)
 
 
 def inference_threads() -> int:

@@ -7,7 +7,7 @@ import numpy as np
 import torch
 
 from alter.frames import LIDAR, CameraImage
-from alter.learner import AlterLearner, LearnerConfig
+from alter.learner import AlterLearner, LearnerConfig, _training_worker, training_threads
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
@@ -85,3 +85,18 @@ def test_background_training_changes_nothing_but_when_it_runs():
     for (_, p), (_, q) in zip(fg, bg, strict=True):
         np.testing.assert_array_equal(p, q)
     assert {s for s, _ in bg} == {LIDAR, "head 0"}, "a head must serve (once published) for this to compare"
+
+
+def test_the_training_thread_keeps_its_thread_count_whatever_the_caller_sets():
+    """Torch sizes a thread at its first op from the count last set anywhere; the trainer's must not follow
+    the caller's (it did, and background losses then differed from foreground ones in the last digits)."""
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(3)
+        want = training_threads()
+        worker = _training_worker()
+        worker.submit(lambda: None).result()
+        torch.set_num_threads(7)
+        assert worker.submit(torch.get_num_threads).result() == want == 2
+    finally:
+        torch.set_num_threads(before)
