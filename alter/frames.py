@@ -7,6 +7,7 @@ checked at construction, so a malformed log fails where it is read, with the fie
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -92,3 +93,27 @@ class Prediction:
     @property
     def head_id(self) -> int | None:
         return int(self.source.split()[1]) if self.source.startswith("head ") else None
+
+
+Message = PoseStamped | LidarSweep | CameraImage
+"""One sensor message of a log or a live stream."""
+
+
+class FrameSink(Protocol):
+    """What takes messages in time order: the labeler, the pipeline."""
+
+    def add_pose(self, pose: PoseStamped) -> Any: ...
+
+    def add_sweep(self, sweep: LidarSweep) -> Any: ...
+
+    def add_image(self, image: CameraImage) -> Any: ...
+
+
+def feed(sink: FrameSink, message: Message) -> Any:
+    """Hand one message to the sink's ``add_pose``, ``add_sweep`` or ``add_image`` and return what it returns:
+    the one place ALTER tells its input messages apart."""
+    handlers = {PoseStamped: sink.add_pose, LidarSweep: sink.add_sweep, CameraImage: sink.add_image}
+    handler = handlers.get(type(message))
+    if handler is None:
+        raise TypeError(f"not a sensor message: {type(message).__name__}")
+    return handler(message)

@@ -18,10 +18,8 @@ from typing import Protocol
 
 import numpy as np
 
-from alter.frames import CameraImage, LidarSweep, PoseStamped, Prediction
+from alter.frames import CameraImage, LidarSweep, Message, PoseStamped, Prediction, feed
 from alter.labels import ImageLabel
-
-Message = PoseStamped | LidarSweep | CameraImage
 
 DEFAULT_LAG_S = 3.0
 """How long labels from a label process may wait before they are handed on (s), where the learners allow."""
@@ -128,16 +126,8 @@ class AlterPipeline:
                 learner.wait()
 
     def feed(self, message: Message) -> dict[str, Prediction]:
-        """Hand one log message to the pipeline; an image returns every learner's prediction, else {}."""
-        if isinstance(message, PoseStamped):
-            self.add_pose(message)
-        elif isinstance(message, LidarSweep):
-            self.add_sweep(message)
-        elif isinstance(message, CameraImage):
-            return self.add_image(message)
-        else:
-            raise TypeError(f"not a sensor message: {type(message).__name__}")
-        return {}
+        """Hand one message to the pipeline; an image returns every learner's prediction, else {}."""
+        return feed(self, message) or {}
 
     def take_labels(self) -> list[tuple[CameraImage, ImageLabel]]:
         """The labels handed on since the last call (with a deferred labeler, only those already handed on:

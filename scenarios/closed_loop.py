@@ -12,13 +12,11 @@ from alter.frames import CameraImage, Prediction
 from alter.label_worker import LabelWorker
 from alter.labels import ImageLabel, NearToFarLabeler
 from alter.pipeline import AlterPipeline, Learner
-from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
+from scenarios.adapters import lidar_extrinsic, to_frame
 from scenarios.blas_threads import single_threaded_blas
 from scenarios.label_process import label_process_threads
 from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
-from sim.sensors.lidar import LidarScan
-from sim.sensors.odometry import OdometrySample
 from sim.truth import FrameTruth
 from sim.world.world import World
 
@@ -58,8 +56,7 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
     512x384). ``label_process`` labels in a process of its own, beside the drive (same results);
     ``label_config`` sets the labelling (delay, cost)."""
     single_threaded_blas()  # again: the world, the drive and the learners have loaded more BLAS copies by now
-    drive = Drive(world, spec)
-    faults = faults if faults is not None else FaultSchedule()
+    drive = Drive(world, spec, faults)
     extrinsic = lidar_extrinsic(drive.sim)
     labeler = (LabelWorker(extrinsic, label_config, init=label_process_threads) if label_process
                else NearToFarLabeler(extrinsic, label_config))
@@ -76,24 +73,18 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
 
     try:
         for m in drive.run(seconds):
-            if isinstance(m, OdometrySample):
-                pipe.add_pose(to_pose(faults.odometry_sample(m)))
-                for scan in faults.lidar_scans(None, m.t):
-                    pipe.add_sweep(to_sweep(scan))
-            elif isinstance(m, LidarScan):
-                for scan in faults.lidar_scans(m, m.t_end):
-                    pipe.add_sweep(to_sweep(scan))
-            else:
-                image = to_image(faults.camera_frame(m.frame))
-                s = drive.route_position_m
-                record = FrameRecord(image, m.truth, pipe.add_image(image), s,
-                                     world.spec.route.segment_index_at(s))
-                sim_s = image.t
-                if keep:
-                    frames.append(record)
-                if on_frame is not None:
-                    on_frame(record)
-                take_labels()
+            frame = to_frame(m)
+            predictions = pipe.feed(frame)
+            if m.sensor != "camera":
+                continue
+            s = drive.route_position_m
+            record = FrameRecord(frame, m.truth, predictions, s, world.spec.route.segment_index_at(s))
+            sim_s = frame.t
+            if keep:
+                frames.append(record)
+            if on_frame is not None:
+                on_frame(record)
+            take_labels()
         pipe.wait()
         take_labels()
     finally:

@@ -14,12 +14,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from alter.labels import NearToFarLabeler  # noqa: E402
-from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep  # noqa: E402
+from alter.pipeline import AlterPipeline  # noqa: E402
+from scenarios.adapters import lidar_extrinsic, to_frame  # noqa: E402
 from scenarios.label_quality import LabelScore  # noqa: E402
 from scenarios.palette import TRAV_RGB  # noqa: E402
-from sim.drive import Drive, DriveSpec, FrameWithTruth  # noqa: E402
-from sim.sensors.lidar import LidarScan  # noqa: E402
-from sim.sensors.odometry import OdometrySample  # noqa: E402
+from sim.drive import Drive, DriveSpec  # noqa: E402
 from sim.world.route import RouteSpec, drive_route  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
@@ -30,22 +29,18 @@ def label_drive(world: World, seconds: float, camera_hz: float = 1.4, seed: int 
     LiDAR-only view against truth. Returns scores and ``keep`` evenly spaced examples."""
     drive = Drive(world, DriveSpec(camera_hz=camera_hz, seed=seed))
     labeler = NearToFarLabeler(lidar_extrinsic(drive.sim))
+    pipe = AlterPipeline(labeler, {})
     truths, lidar_views, examples = {}, {}, []
     n2f, lidar = LabelScore(), LabelScore()
     try:
         for m in drive.run(seconds):
-            if isinstance(m, OdometrySample):
-                labeler.add_pose(to_pose(m))
-            elif isinstance(m, LidarScan):
-                labeler.add_sweep(to_sweep(m))
-            elif isinstance(m, FrameWithTruth):
-                image = to_image(m.frame)
-                truths[image.t] = m.truth
-                view = labeler.lidar_only(image)
-                lidar_views[image.t] = view
+            frame = to_frame(m)
+            if m.sensor == "camera":
+                truths[frame.t] = m.truth
+                lidar_views[frame.t] = view = labeler.lidar_only(frame)
                 lidar.update(view.cost, m.truth)
-                labeler.add_image(image)
-            for image, label in labeler.ready():
+            pipe.feed(frame)
+            for image, label in pipe.take_labels():
                 n2f.update(label.cost, truths[image.t])
                 examples.append((image, label, truths.pop(image.t), lidar_views.pop(image.t),
                                  labeler.costs(image)))

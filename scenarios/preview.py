@@ -15,9 +15,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from scenarios.palette import TRAV_RGB  # noqa: E402
-from sim.drive import Drive, DriveSpec, FrameWithTruth  # noqa: E402
-from sim.sensors.lidar import LidarScan  # noqa: E402
-from sim.sensors.odometry import OdometrySample  # noqa: E402
+from sim.drive import Drive, DriveSpec  # noqa: E402
+from sim.sensors.measurements import FrameWithTruth, LidarScan  # noqa: E402
 from sim.world.route import drive_route  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
@@ -39,11 +38,11 @@ def record(world: World, seconds: float, n_frames: int, seed: int) -> tuple[list
     frames, path, scan = [], [], None
     try:
         for m in drive.run(seconds):
-            if isinstance(m, FrameWithTruth):
+            if m.sensor == "camera":
                 frames.append(m)
-            elif isinstance(m, LidarScan):
+            elif m.sensor == "lidar":
                 scan = m
-            elif isinstance(m, OdometrySample):
+            else:
                 path.append(m.pose_base_in_world[:2, 3])
     finally:
         drive.close()

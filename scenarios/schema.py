@@ -12,7 +12,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from alter.config import CostConfig, LabelConfig
 from scenarios.methods import METHODS as METHOD_TABLE
-from sim.faults.kinds import FAULT_SENSORS, fault_sensor
+from sim.faults.schedule import sensor_of
+from sim.faults.window import FAULTS
 from sim.world.biome import BiomeError, load_biome
 from sim.world.limits import MAX_ROUTE_M, WorldSizeError
 from sim.world.route import RouteSpec, Segment
@@ -69,7 +70,7 @@ class Fault(Strict):
     """A scripted sensor fault (``sim/faults``): its type, window in simulated seconds, severity in [0, 1]
     and, for ``scan_delay``, the delay in seconds."""
 
-    type: Literal[tuple(FAULT_SENSORS)]
+    type: Literal[tuple(FAULTS)]
     start_s: float = Field(ge=0)
     end_s: float = Field(gt=0)
     severity: float = Field(1.0, ge=0, le=1)
@@ -192,9 +193,9 @@ class Scenario(Strict):
         if not self.faults_may_overlap:
             for i, a in enumerate(self.faults):
                 for b in self.faults[i + 1:]:
-                    if fault_sensor(a.type) == fault_sensor(b.type) and a.start_s < b.end_s and b.start_s < a.end_s:
+                    if sensor_of(a.type) == sensor_of(b.type) and a.start_s < b.end_s and b.start_s < a.end_s:
                         raise ValueError(f"faults: {a.type} ({a.start_s}-{a.end_s} s) and {b.type} ({b.start_s}-"
-                                         f"{b.end_s} s) act on the {fault_sensor(a.type)} at once: they overlap "
+                                         f"{b.end_s} s) act on the {sensor_of(a.type)} at once: they overlap "
                                          f"(set faults_may_overlap to allow it)")
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")

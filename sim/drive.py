@@ -1,5 +1,7 @@
 """A drive: the world, the ATV and its autopilot stepped in simulated time, with every sensor firing at
-its own rate. ``Drive.run`` yields the measurements in time order; nothing here knows about ALTER.
+its own rate. ``Drive.run`` yields the measurements as they are delivered: through the drive's faults (a
+camera frame keeps its clean render and truth beside the faulted image), late ones when they arrive. Nothing
+here knows about ALTER.
 
 Rates are whole numbers of physics steps (5 ms): odometry every 2 steps (100 Hz), a LiDAR sweep every 20
 (10 Hz, cast over the 21 poses it spanned), a camera frame every ``1 / camera_hz`` seconds.
@@ -12,11 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.sensors.camera import Camera, CameraFrame, CameraSpec
-from sim.sensors.lidar import Lidar, LidarScan, LidarSpec
-from sim.sensors.odometry import Odometry, OdometrySample, OdometrySpec
+from sim.faults.schedule import FaultSchedule
+from sim.sensors.camera import Camera, CameraSpec
+from sim.sensors.delivery import Delivery
+from sim.sensors.lidar import Lidar, LidarSpec
+from sim.sensors.measurements import FrameWithTruth, LidarScan, Measurement, OdometrySample
+from sim.sensors.odometry import Odometry, OdometrySpec
 from sim.simulator import Simulator
-from sim.truth import FrameTruth, frame_truth
+from sim.truth import frame_truth
 from sim.vehicle.atv import AtvSpec
 from sim.vehicle.driver import DriverSpec, PurePursuitDriver
 from sim.world.world import World
@@ -36,38 +41,30 @@ class DriveSpec:
     seed: int = 0
 
 
-@dataclass(frozen=True)
-class FrameWithTruth:
-    """A camera frame and its perfect truth (the truth stays on the simulator's side)."""
-
-    frame: CameraFrame
-    truth: FrameTruth | None
-
-
-Measurement = OdometrySample | LidarScan | FrameWithTruth
-
-
 class Drive:
-    """Runs the autopilot along the trail and produces odometry, scans and frames."""
+    """Runs the autopilot along the trail and produces odometry, scans and frames, with ``faults`` (none by
+    default) acting on them."""
 
-    def __init__(self, world: World, spec: DriveSpec = DriveSpec()) -> None:
+    def __init__(self, world: World, spec: DriveSpec = DriveSpec(), faults: FaultSchedule | None = None) -> None:
         self.world, self.spec = world, spec
         cam = spec.camera
         # the offscreen framebuffer holds the camera's native image (1024x768 at the least)
         size = (1024, 768) if cam is None else (max(1024, cam.native_width), max(768, cam.native_height))
         self.sim = Simulator(world, spec.atv, *size)
-        self.camera = Camera(self.sim, spec.camera) if spec.camera is not None else None
+        self.camera = Camera(self.sim.camera_view(), spec.camera) if spec.camera is not None else None
         box = self._lidar_box() if spec.lidar is not None else None
         self.lidar = Lidar(world, spec.lidar, box) if spec.lidar is not None else None
         self.steps_per_odom = max(int(round(1.0 / (spec.odometry.rate_hz * self.sim.dt))), 1)
         self.steps_per_sweep = int(round((spec.lidar.sweep_s if spec.lidar else 0.1) / self.sim.dt))
         self.steps_per_frame = int(round(1.0 / (spec.camera_hz * self.sim.dt)))
-        self.reset(spec.seed)
+        self.reset(spec.seed, faults)
 
-    def reset(self, seed: int) -> None:
-        """Back to the start of the route at rest, with the sensors' random draws seeded from ``seed``; the
-        compiled world is kept (rebuilding it costs seconds)."""
+    def reset(self, seed: int, faults: FaultSchedule | None = None) -> None:
+        """Back to the start of the route at rest, with the sensors' random draws seeded from ``seed`` and
+        ``faults`` (none by default) acting from now; the compiled world is kept (rebuilding it costs seconds)."""
         self.sim.reset()
+        self.faults = faults if faults is not None else FaultSchedule()
+        self.delivery = Delivery()
         seeds = np.random.SeedSequence([seed, 7]).spawn(3)
         self.driver = PurePursuitDriver(self.world.trail, self.spec.driver,
                                         rear_axle_offset_m=-self.spec.atv.wheelbase_m / 2)
@@ -102,18 +99,38 @@ class Drive:
 
     def step(self, command: tuple[float, float] | None = None) -> list[Measurement]:
         """Advance one physics step, steered by the autopilot or by ``command`` (curvature 1/m, effort in
-        [-1, 1]); return the measurements that fall due at its end."""
+        [-1, 1]); return the measurements delivered at its end."""
         self._control(command)
         self.sim.step()
         self.step_index += 1
-        out: list[Measurement] = []
         if self.step_index % self.steps_per_odom == 0:
-            out.append(self.odometry.measure(self.sim.time, self.sim.chassis_pose(), self.sim.velocity()))
+            self._send(self._odometry_now())
         if self.lidar is not None:
-            out.extend(self._lidar_step())
+            for scan in self._lidar_step():
+                self._send(scan)
         if self.camera is not None and self.step_index % self.steps_per_frame == 0:
-            out.append(self.capture())
-        return out
+            self._send(self._capture())
+        return self.delivery.due(self.sim.time)
+
+    def _send(self, m: Measurement) -> None:
+        """Through the faults of its sensor into the delivery, ready now plus any lateness they add."""
+        m, late = self._faulted(m)
+        self.delivery.send(m.sensor, m, self.sim.time + late)
+
+    def _faulted(self, m: Measurement) -> tuple[Measurement, float]:
+        if not isinstance(m, FrameWithTruth):
+            return self.faults.apply(m.sensor, m)
+        frame, late = self.faults.apply("camera", m.frame)
+        return FrameWithTruth(frame, m.truth, None if frame is m.frame else m.frame), late
+
+    def _odometry_now(self) -> OdometrySample:
+        return self.odometry.measure(self.sim.time, self.sim.chassis_pose(), self.sim.velocity())
+
+    def observe_now(self) -> tuple[OdometrySample, FrameWithTruth | None]:
+        """Odometry and (with a camera) a frame taken now, through the faults, outside the delivery: what an
+        observation shows before the first step."""
+        frame = self._faulted(self._capture())[0] if self.camera is not None else None
+        return self._faulted(self._odometry_now())[0], frame
 
     def _lidar_step(self) -> list[LidarScan]:
         self._sweep_t.append(self.sim.time)
@@ -127,8 +144,8 @@ class Drive:
         self._sweep_t, self._sweep_T = [], []
         return [self.lidar.scan(times, poses, float(times[0]), self.lidar_rng)]
 
-    def capture(self) -> FrameWithTruth:
-        """Render the camera now, with truth when enabled."""
+    def _capture(self) -> FrameWithTruth:
+        """Render the camera now, with truth when enabled (no fault yet)."""
         frame = self.camera.render()
         truth = None
         if self.spec.truth:

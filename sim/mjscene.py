@@ -61,6 +61,10 @@ def _base_xml(world: World, atv: AtvSpec, width: int, height: int) -> str:
 </mujoco>"""
 
 
+MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
+"""MuJoCo cameras look along -z with y up; OpenCV cameras look along +z with y down."""
+
+
 @dataclass
 class SceneIndex:
     """Which geoms belong to which terrain tile, for culling."""
@@ -69,6 +73,29 @@ class SceneIndex:
     """(T, 2) world xy of each tile's centre."""
     tile_geoms: list[np.ndarray]
     """Per tile, the ids of its geoms (heightfield and object meshes)."""
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """What a camera renders: the compiled scene, its live state, which of its cameras, and its tiles. A
+    renderer culls tiles by setting their geoms' group in ``model`` (drawn, or hidden)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    camera_id: int
+    tiles: SceneIndex
+
+    def pose(self) -> np.ndarray:
+        """T_world_camera (4x4) now, in the OpenCV convention (x right, y down, z forward)."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.cam_xmat[self.camera_id].reshape(3, 3) @ MJ_TO_CV
+        T[:3, 3] = self.data.cam_xpos[self.camera_id]
+        return T
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds now."""
+        return float(self.data.time)
 
 
 def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:

@@ -12,10 +12,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from sim.drive import Drive, DriveSpec, FrameWithTruth, Measurement
+from sim.drive import Drive, DriveSpec
+from sim.faults.schedule import FaultSchedule
 from sim.output_dir import OutputError, is_ours, publish, staging_dir
-from sim.sensors.lidar import LidarScan
-from sim.sensors.odometry import OdometrySample
+from sim.sensors.measurements import FrameWithTruth, LidarScan, Measurement, OdometrySample
 from sim.world.classes import Surface, Traversability
 from sim.world.world import World
 
@@ -39,16 +39,17 @@ class LogWriter:
 
     def add(self, m: Measurement, arrival_t: float | None = None) -> None:
         """Log one measurement; ``arrival_t`` (s) is when a sweep was delivered (by default its end stamp)."""
-        if isinstance(m, OdometrySample):
-            self.odometry.append(m)
-        elif isinstance(m, LidarScan):
-            np.savez(self.tmp / "sweeps" / f"{len(self.lidar):06d}.npz", points_lidar=m.points_lidar,
-                     time_offset_s=m.time_offset_s, ring=m.ring.astype(np.uint8))
-            self.lidar.append((m.t_start, m.t_end, m.t_end if arrival_t is None else arrival_t))
-        else:
-            self._add_frame(m)
+        {"odometry": self._add_pose, "lidar": self._add_sweep, "camera": self._add_frame}[m.sensor](m, arrival_t)
 
-    def _add_frame(self, m: FrameWithTruth) -> None:
+    def _add_pose(self, m: OdometrySample, arrival_t: float | None) -> None:
+        self.odometry.append(m)
+
+    def _add_sweep(self, m: LidarScan, arrival_t: float | None) -> None:
+        np.savez(self.tmp / "sweeps" / f"{len(self.lidar):06d}.npz", points_lidar=m.points_lidar,
+                 time_offset_s=m.time_offset_s, ring=m.ring.astype(np.uint8))
+        self.lidar.append((m.t_start, m.t_end, m.t_end if arrival_t is None else arrival_t))
+
+    def _add_frame(self, m: FrameWithTruth, arrival_t: float | None) -> None:
         i = len(self.camera)
         f = m.frame
         if not cv2.imwrite(str(self.tmp / "images" / f"{i:06d}.png"), np.ascontiguousarray(f.image[..., ::-1])):
@@ -87,17 +88,17 @@ class LogWriter:
 
 
 def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path, source: dict | None = None,
-                 progress: Callable[[float], None] | None = None) -> Path:
-    """Drive the autopilot for ``seconds`` of simulated time (or to the route's end) and log everything;
-    ``progress`` gets the simulated time after each camera frame."""
-    drive = Drive(world, spec)
+                 progress: Callable[[float], None] | None = None, faults: FaultSchedule | None = None) -> Path:
+    """Drive the autopilot for ``seconds`` of simulated time (or to the route's end) and log everything as
+    delivered (through ``faults``, if any); ``progress`` gets the simulated time after each camera frame."""
+    drive = Drive(world, spec, faults)
     writer = LogWriter(out, drive.sim.lidar_mount(),
                        dict(source or {}, seconds=seconds, seed=spec.seed, world_seed=world.spec.seed),
                        truth=spec.truth and spec.camera is not None)
     try:
         for m in drive.run(seconds):
             writer.add(m, arrival_t=drive.sim.time)
-            if progress is not None and isinstance(m, FrameWithTruth):
+            if progress is not None and m.sensor == "camera":
                 progress(m.frame.t)
         return writer.close()
     except BaseException:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from sim.mjscene import build_model
+from sim.mjscene import CameraView, build_model
 from sim.vehicle.atv import (
     CAMERA,
     CHASSIS,
@@ -21,9 +21,6 @@ from sim.vehicle.atv import (
     ackermann,
 )
 from sim.world.world import World
-
-MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
-"""MuJoCo cameras look along -z with y up; OpenCV cameras look along +z with y down."""
 
 
 def pose(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
@@ -90,10 +87,13 @@ class Simulator:
         """T_base_lidar: where the LiDAR sits on the chassis (the extrinsic calibration a log ships with)."""
         return np.linalg.inv(self.chassis_pose()) @ self.lidar_pose()
 
+    def camera_view(self) -> CameraView:
+        """What the front camera renders (this simulator's scene and state)."""
+        return CameraView(self.model, self.data, self.camera_id, self.scene_index)
+
     def camera_pose(self) -> np.ndarray:
         """T_world_camera (4x4) in the OpenCV convention (x right, y down, z forward)."""
-        rot = self.data.cam_xmat[self.camera_id].reshape(3, 3) @ MJ_TO_CV
-        return pose(rot, self.data.cam_xpos[self.camera_id])
+        return self.camera_view().pose()
 
     def body_box(self) -> tuple[np.ndarray, np.ndarray]:
         """T_world_box (4x4) and half-sizes (3,) of the box bounding the vehicle (metres)."""

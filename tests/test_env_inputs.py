@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 import sim  # noqa: F401  (registers the environment)
 from sim.envs.offroad_drive import OffroadDriveEnv
-from sim.faults.schedule import FAULT_TYPES
+from sim.faults.window import FAULTS
 from sim.world.limits import WorldSizeError
 from tests.memory_cap import memory_cap
 
@@ -228,10 +228,10 @@ ROUTE = st.one_of(st.just([GOOD_SEGMENT]), JUNK, st.lists(BAD_SEGMENT, min_size=
     lambda bad: st.permutations([*bad, GOOD_SEGMENT])))
 GOOD_FAULT = st.builds(lambda kind, t0, length, sev: {"type": kind, "start_s": t0, "end_s": t0 + length,
                                                       "severity": sev},
-                       st.sampled_from(sorted(FAULT_TYPES)), st.floats(0, 10), st.floats(0.1, 5), st.floats(0, 1))
+                       st.sampled_from(sorted(FAULTS)), st.floats(0, 10), st.floats(0.1, 5), st.floats(0, 1))
 FAULT = st.one_of(
     GOOD_FAULT,
-    st.fixed_dictionaries({"type": st.one_of(st.sampled_from(sorted(FAULT_TYPES) + ["lens"]), JUNK),
+    st.fixed_dictionaries({"type": st.one_of(st.sampled_from(sorted(FAULTS) + ["lens"]), JUNK),
                            "start_s": NUMBER, "end_s": NUMBER},
                           optional={"severity": NUMBER, "delay_s": NUMBER, "colour": JUNK}),
     JUNK)

@@ -5,15 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.faults.camera import CAMERA_FAULTS
-from sim.faults.lidar import LIDAR_FAULTS
-from sim.faults.odometry import ODOMETRY_FAULTS
 from sim.faults.schedule import FaultSchedule
-from sim.sensors.camera import CameraFrame
-from sim.sensors.lidar import LidarScan
-from sim.sensors.odometry import OdometrySample
+from sim.faults.window import FAULTS
+from sim.sensors.delivery import Delivery
+from sim.sensors.measurements import CameraFrame, LidarScan, OdometrySample
 
 START, END = 2.0, 4.0
+CAMERA_FAULTS, LIDAR_FAULTS, ODOMETRY_FAULTS = ({k for k, f in FAULTS.items() if f.sensor == s}
+                                                for s in ("camera", "lidar", "odometry"))
 TIMES = (1.9, 2.0, 3.0, 3.95, 4.0, 5.0)
 INSIDE = (False, True, True, True, False, False)
 
@@ -48,7 +47,7 @@ def test_camera_fault_changes_frames_only_in_its_window(kind):
     changed = []
     for t in TIMES:
         before = _frame(t)
-        after = sched.camera_frame(before)
+        after = sched.apply("camera", before)[0]
         assert after.image.shape == before.image.shape and after.image.dtype == np.uint8
         changed.append(not np.array_equal(after.image, before.image))
     if kind == "frozen_frame":  # the frozen frame equals the first frame of the window here (a still scene)
@@ -61,7 +60,7 @@ def test_camera_fault_effects():
     f = _frame(3.0)
     def run(kind, frame=f, sev=1.0):
         return FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": sev}]
-                                        ).camera_frame(frame).image
+                                        ).apply("camera", frame)[0].image
     assert run("camera_dropout").max() == 0
     mud = run("mud", sev=0.6)
     brown = (np.abs(mud.astype(int) - [92, 64, 38]) < 25).all(2)
@@ -71,12 +70,12 @@ def test_camera_fault_effects():
     blur = run("motion_blur").astype(float)
     assert np.abs(np.diff(blur[48:], axis=1)).mean() < 0.5 * np.abs(np.diff(f.image[48:].astype(float), axis=1)).mean()
     sched = FaultSchedule.from_specs([{"type": "frozen_frame", "start_s": START, "end_s": END}])
-    first = sched.camera_frame(_frame(2.1))
+    first = sched.apply("camera", _frame(2.1))[0]
     other = _frame(2.5)
     other.image[:] = 7
-    assert np.array_equal(sched.camera_frame(other).image, first.image)
+    assert np.array_equal(sched.apply("camera", other)[0].image, first.image)
     mud_sched = FaultSchedule.from_specs([{"type": "mud", "start_s": START, "end_s": END}], seed=1)
-    a, b = mud_sched.camera_frame(_frame(2.1)).image, mud_sched.camera_frame(_frame(3.5)).image
+    a, b = (mud_sched.apply("camera", _frame(t))[0].image for t in (2.1, 3.5))
     assert np.array_equal((a == b).all(2), (a == b).all(2)) and ((a != f.image).any(2) == (b != f.image).any(2)).all()
 
 
@@ -85,11 +84,12 @@ def test_lidar_fault_changes_sweeps_only_in_its_window(kind):
     sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}], seed=2)
     for t, inside in zip(TIMES, INSIDE, strict=True):
         s = _scan(t)
-        (out,) = sched.lidar_scans(s, t)
+        out, late = sched.apply("lidar", s)
+        assert late == 0.0
         same = len(out.ring) == len(s.ring) and np.array_equal(out.points_lidar, s.points_lidar)
         assert same != inside, (kind, t)
-    out = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}]).lidar_scans(
-        _scan(3.0), 3.0)[0]
+    out = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}]).apply(
+        "lidar", _scan(3.0))[0]
     if kind == "lidar_dropout":
         assert len(out.ring) == 0
     elif kind == "dead_rings":
@@ -103,10 +103,12 @@ def test_lidar_fault_changes_sweeps_only_in_its_window(kind):
 
 def test_delayed_scans_arrive_late_in_order_with_their_own_times():
     sched = FaultSchedule.from_specs([{"type": "scan_delay", "start_s": START, "end_s": END, "delay_s": 0.5}])
-    got = {}
+    delivery, got = Delivery(), {}
     for k in range(10, 60):
         t = k / 10
-        for s in sched.lidar_scans(_scan(t), t):
+        scan, late = sched.apply("lidar", _scan(t))
+        delivery.send("lidar", scan, t + late)
+        for s in delivery.due(t):
             got[round(s.t_end, 1)] = t
     assert got[1.5] == 1.5 and got[2.5] == 3.0 and got[3.9] == 4.4 and got[5.0] == 5.0
     assert got[4.0] == 4.4, "the first sweep after the window waits for the late ones before it"
@@ -119,7 +121,7 @@ def test_odometry_fault_offsets_poses_only_in_its_window(kind):
     errors = []
     for t in TIMES:
         p = _odom(t)
-        q = sched.odometry_sample(p)
+        q = sched.apply("odometry", p)[0]
         errors.append(np.linalg.norm(q.pose_base_in_world[:3, 3] - p.pose_base_in_world[:3, 3]))
     inside = np.array(INSIDE)
     assert np.all(np.array(errors)[~inside] == 0)
@@ -142,10 +144,13 @@ def test_faults_of_one_sensor_may_not_overlap_but_different_sensors_compose():
         FaultSchedule.from_specs([{"type": "lens_flare_9000", "start_s": 1, "end_s": 2}])
 
 
-def test_fault_names_for_validation_match_the_implementations():
-    """``sim.faults.kinds`` (read by the fast scenario validation) names exactly the implemented faults."""
-    from sim.faults.kinds import FAULT_SENSORS, fault_sensor
-    from sim.faults.schedule import FAULT_TYPES, sensor_of
+def test_every_fault_type_is_registered_once_under_its_name_with_its_sensor():
+    """The registry is what scenarios, the environment and the schema read: a name per class, the sensor from
+    the base class, and a second registration of a name is refused."""
+    from sim.faults.schedule import sensor_of
+    from sim.faults.window import fault_type
 
-    assert set(FAULT_SENSORS) == set(FAULT_TYPES)
-    assert all(fault_sensor(k) == sensor_of(k) for k in FAULT_TYPES)
+    assert len(FAULTS) == 14 and all(cls.name == name for name, cls in FAULTS.items())
+    assert [sensor_of(k) for k in ("mud", "scan_delay", "odometry_jump")] == ["camera", "lidar", "odometry"]
+    with pytest.raises(ValueError, match="registered twice"):
+        fault_type("mud")(type("Other", (), {}))

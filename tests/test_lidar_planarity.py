@@ -6,7 +6,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from sim.drive import Drive, DriveSpec
-from sim.sensors.lidar import LidarScan
+from sim.sensors.measurements import LidarScan
 from sim.world.classes import Surface
 from tests.voxel_stats import voxel_planarity
 

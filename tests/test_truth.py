@@ -15,7 +15,7 @@ def test_truth_range_agrees_with_mujoco_depth(small_world):
     sim = Simulator(small_world, render_width=1024, render_height=768)
     for _ in range(100):
         sim.step()
-    cam = Camera(sim, CameraSpec())
+    cam = Camera(sim.camera_view(), CameraSpec())
     cam.cull(sim.camera_pose())
     spec = cam.spec
     renderer = mujoco.Renderer(sim.model, spec.native_height, spec.native_width)
@@ -50,7 +50,7 @@ def test_cost_rules():
 
 def test_truth_frame_shows_trail_grass_and_trees(small_world):
     sim = Simulator(small_world)
-    cam = Camera(sim)
+    cam = Camera(sim.camera_view())
     frame = cam.render()
     cam.close()
     truth = frame_truth(small_world, frame.K, frame.pose_camera_in_world, 512, 384, sim.body_box())

@@ -7,9 +7,7 @@ import time
 from statistics import median
 
 from scenarios.bench.common import peak_rss_mb, say, timed
-from sim.drive import Drive, DriveSpec, FrameWithTruth
-from sim.sensors.lidar import LidarScan
-from sim.sensors.odometry import OdometrySample
+from sim.drive import Drive, DriveSpec
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain import TerrainSpec
 from sim.world.world import World, WorldSpec
@@ -17,9 +15,10 @@ from sim.world.world import World, WorldSpec
 
 def _label_timings(quick: bool) -> dict:
     """Per-stage timings of the labelling pipeline on a short forest drive."""
+    from alter.frames import feed
     from alter.labels import NearToFarLabeler
     from alter.registration import register
-    from scenarios.adapters import lidar_extrinsic, to_image, to_pose, to_sweep
+    from scenarios.adapters import lidar_extrinsic, to_frame
 
     seconds = 8.0 if quick else 15.0
     say(f"labels: stage timings on a {seconds:g} s forest drive")
@@ -28,15 +27,13 @@ def _label_timings(quick: bool) -> dict:
     lab = NearToFarLabeler(lidar_extrinsic(drive.sim))
     insert, images, sweep = [], [], None
     for m in drive.run(seconds):
-        if isinstance(m, OdometrySample):
-            lab.add_pose(to_pose(m))
-        elif isinstance(m, LidarScan):
-            sweep = to_sweep(m)
-            t0 = time.perf_counter()
-            lab.add_sweep(sweep)
+        frame, t0 = to_frame(m), time.perf_counter()
+        feed(lab, frame)
+        if m.sensor == "lidar":
             insert.append((time.perf_counter() - t0) * 1e3)
-        elif isinstance(m, FrameWithTruth):
-            images.append(to_image(m.frame))
+            sweep = frame
+        elif m.sensor == "camera":
+            images.append(frame)
     drive.close()
     reg_ms = timed(lambda: register(sweep, lab.poses, lab.T_base_lidar, lab.config.map), 5)[0] if sweep else 0
     old = [im for im in images if im.t + 5.0 <= lab.map.time] or images
@@ -68,8 +65,9 @@ def _label_quality(quick: bool) -> dict:
 
 def _long_drive_memory(quick: bool) -> dict:
     """Process and map memory while labelling a long drive (LiDAR and odometry; features every 10 s)."""
+    from alter.frames import feed
     from alter.labels import NearToFarLabeler
-    from scenarios.adapters import lidar_extrinsic, to_pose, to_sweep
+    from scenarios.adapters import lidar_extrinsic, to_frame
 
     seconds = 60.0 if quick else 600.0
     say(f"labels: map memory over a {seconds:g} s LiDAR drive")
@@ -79,15 +77,11 @@ def _long_drive_memory(quick: bool) -> dict:
     lab = NearToFarLabeler(lidar_extrinsic(drive.sim))
     samples, next_features = [], 10.0
     for m in drive.run(seconds):
-        if isinstance(m, OdometrySample):
-            lab.add_pose(to_pose(m))
-        elif isinstance(m, LidarScan):
-            lab.add_sweep(to_sweep(m))
-            if m.t_end >= next_features:
-                lab.costs()
-                next_features += 10.0
-                samples.append((round(m.t_end), round(peak_rss_mb()), round(lab.map.memory_mb(), 1),
-                                lab.map.active))
+        feed(lab, to_frame(m))
+        if m.sensor == "lidar" and m.t_end >= next_features:
+            lab.costs()
+            next_features += 10.0
+            samples.append((round(m.t_end), round(peak_rss_mb()), round(lab.map.memory_mb(), 1), lab.map.active))
     drive.close()
     return {"drive_s": round(drive.sim.time, 1), "peak_rss_mb": round(peak_rss_mb()),
             "map_mb_at_end": samples[-1][2] if samples else None,

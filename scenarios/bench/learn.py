@@ -20,7 +20,7 @@ from alter.model.trainer import TrainConfig, evaluate, train_cycle
 from scenarios.adaptation import adaptation_gain
 from scenarios.adapters import to_image
 from scenarios.bench.common import peak_rss_mb
-from sim.drive import Drive, DriveSpec, FrameWithTruth
+from sim.drive import Drive, DriveSpec
 from sim.world.route import RouteSpec, Segment
 from sim.world.world import World, WorldSpec
 
@@ -32,7 +32,7 @@ def _frames(n: int) -> list[tuple]:
     out = []
     try:
         for m in drive.run(n / 2.0 + 0.5):
-            if isinstance(m, FrameWithTruth):
+            if m.sensor == "camera":
                 cost = m.truth.cost[: m.frame.image.shape[0] // 2].astype(np.float32)
                 out.append((to_image(m.frame), np.where(m.truth.traversability[: len(cost)] < 3, cost, np.nan)))
     finally:

@@ -67,7 +67,7 @@ def bench_sim(quick: bool = False) -> dict:
     mj_ms = _mujoco_sweep_ms(drive)
     camera: Camera = drive.camera
     render_ms, frame = timed(camera.render, reps)
-    direct = Camera(drive.sim, CameraSpec(native_width=512, native_height=384))
+    direct = Camera(drive.sim.camera_view(), CameraSpec(native_width=512, native_height=384))
     direct_ms, _ = timed(direct.render, reps)
     direct.close()
     truth_ms, _ = timed(lambda: frame_truth(world, frame.K, frame.pose_camera_in_world, 512, 384,

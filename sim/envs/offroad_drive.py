@@ -43,13 +43,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim.drive import Drive, DriveSpec, FrameWithTruth
+from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
 from sim.inputs import check_fields, check_number, show
 from sim.sensors import vlp32c
 from sim.sensors.camera import Camera, CameraSpec
-from sim.sensors.lidar import LidarScan, LidarSpec
-from sim.sensors.odometry import OdometrySample
+from sim.sensors.lidar import LidarSpec
+from sim.sensors.measurements import Measurement, OdometrySample
 from sim.vehicle.contact import HIGH_COST, ground_cost, obstacle_cost
 from sim.world.biome import Biome, BiomeError, bundled_biomes, load_biome
 from sim.world.limits import WorldSizeError, check_biome_count, check_route_length
@@ -272,22 +272,19 @@ class OffroadDriveEnv(gym.Env):
         super().reset(seed=seed)
         world_seed = self.world_seed if self.world_seed is not None else int(self.np_random.integers(2**31))
         sensor_seed = int(self.np_random.integers(2**31))
-        self._build(segments, world_seed, sensor_seed)
-        self.faults = FaultSchedule.from_specs(fault_specs, seed=sensor_seed)
+        self._build(segments, world_seed, sensor_seed, FaultSchedule.from_specs(fault_specs, seed=sensor_seed))
         self._lidar_image = np.zeros((vlp32c.N_LASERS, LIDAR_COLUMNS), np.float32)
         self._last_s = self._route_s()
-        sim = self.drive.sim
-        self._odometry = self.faults.odometry_sample(self.drive.odometry.measure(0.0, sim.chassis_pose(),
-                                                                                 sim.velocity()))
-        self._frame = self.drive.capture() if self.use_camera else None
+        self._odometry, self._frame = self.drive.observe_now()
         return self._observation(), self._info(0.0, 0.0, 0.0, "", route_m=self._last_s)
 
-    def _build(self, segments: tuple[Segment, ...], world_seed: int, sensor_seed: int) -> None:
+    def _build(self, segments: tuple[Segment, ...], world_seed: int, sensor_seed: int,
+               faults: FaultSchedule) -> None:
         key = (segments, world_seed)
         spec = replace(self.drive_spec, seed=sensor_seed)
         if key == self._world_key:
             self.drive.spec = spec
-            self.drive.reset(sensor_seed)
+            self.drive.reset(sensor_seed, faults)
             return
         terrain = TerrainSpec(corridor_m=self.corridor_m)
         try:  # before the old world is closed: a world too big for the limits leaves the episode as it was
@@ -299,7 +296,7 @@ class OffroadDriveEnv(gym.Env):
         self.close()
         self.world = World(WorldSpec(route=RouteSpec(segments=segments), terrain=terrain, texture_px=64,
                                      seed=world_seed))
-        self.drive = Drive(self.world, spec)
+        self.drive = Drive(self.world, spec, faults)
         self._world_key = key
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
@@ -313,6 +310,11 @@ class OffroadDriveEnv(gym.Env):
         return self._outcome()
 
     @property
+    def faults(self) -> FaultSchedule | None:
+        """This episode's fault schedule (None before the first reset)."""
+        return self.drive.faults if self.drive is not None else None
+
+    @property
     def max_curvature_per_m(self) -> float:
         """Path curvature (1/m) of full steering lock."""
         atv = self.drive_spec.atv
@@ -322,21 +324,13 @@ class OffroadDriveEnv(gym.Env):
         """The action that steers a path of ``curvature`` (1/m, + left) with drive ``effort`` in [-1, 1]."""
         return np.clip([curvature / self.max_curvature_per_m, effort], -1.0, 1.0).astype(np.float32)
 
-    def _consume(self, measurements: list) -> None:
-        """Route one physics step's measurements through the faults into the observation."""
-        now = self.drive.sim.time
-        scans = []
-        for m in measurements:
-            if isinstance(m, OdometrySample):
-                self._odometry = self.faults.odometry_sample(m)
-            elif isinstance(m, LidarScan):
-                scans = self.faults.lidar_scans(m, now)
-            elif isinstance(m, FrameWithTruth):
-                self._frame = m
-        if not any(isinstance(m, LidarScan) for m in measurements) and self.use_lidar:
-            scans = self.faults.lidar_scans(None, now)
-        if scans:
-            self._lidar_image = scans[-1].range_image(LIDAR_COLUMNS)
+    def _consume(self, measurements: list[Measurement]) -> None:
+        """Keep the newest delivered measurement of each sensor for the observation."""
+        newest = {m.sensor: m for m in measurements}
+        self._odometry = newest.get("odometry", self._odometry)
+        self._frame = newest.get("camera", self._frame)
+        if "lidar" in newest:
+            self._lidar_image = newest["lidar"].range_image(LIDAR_COLUMNS)
 
     def _route_s(self) -> float:
         """Continuous arc length (m) of the vehicle along the trail: nearest sample plus the along-track offset."""
@@ -366,7 +360,7 @@ class OffroadDriveEnv(gym.Env):
     def _observation(self) -> dict[str, np.ndarray]:
         obs = {"state": state_vector(self._odometry)}
         if self.use_camera:
-            obs["image"] = self.faults.camera_frame(self._frame.frame).image.copy()
+            obs["image"] = self._frame.frame.image.copy()
         if self.use_lidar:
             obs["lidar"] = self._lidar_image.copy()
         return obs
@@ -395,9 +389,9 @@ class OffroadDriveEnv(gym.Env):
         if self.render_mode != "rgb_array" or self.drive is None:
             return None
         if self._frame is not None:
-            return self._frame.frame.image.copy()
+            return self._frame.clean.image.copy()
         if self._render_camera is None:
-            self._render_camera = Camera(self.drive.sim, self.camera_spec)
+            self._render_camera = Camera(self.drive.sim.camera_view(), self.camera_spec)
         return self._render_camera.render().image
 
     def close(self) -> None:

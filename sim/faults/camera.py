@@ -10,23 +10,27 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from sim.faults.window import Fault
-from sim.sensors.camera import CameraFrame
+from sim.faults.window import Fault, fault_type
+from sim.sensors.measurements import CameraFrame
 
 
 @dataclass
 class CameraFault(Fault):
-    """Base: a window and a severity; ``corrupt`` changes the image while active."""
+    """Base: a window (judged at the frame's time) and a severity; ``corrupt`` changes the image while active."""
 
-    def apply(self, frame: CameraFrame, rng: np.random.Generator) -> CameraFrame:
-        if not self.window.active(frame.t):
-            return frame
+    sensor = "camera"
+
+    def stamp(self, frame: CameraFrame) -> float:
+        return frame.t
+
+    def transform(self, frame: CameraFrame, rng: np.random.Generator) -> CameraFrame:
         return dataclasses.replace(frame, image=self.corrupt(frame.image, rng))
 
     def corrupt(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         raise NotImplementedError
 
 
+@fault_type("camera_dropout")
 class CameraDropout(CameraFault):
     """Black frames: the paper's View Drop."""
 
@@ -34,6 +38,7 @@ class CameraDropout(CameraFault):
         return np.zeros_like(image)
 
 
+@fault_type("frozen_frame")
 @dataclass
 class FrozenFrame(CameraFault):
     """The camera keeps delivering the first frame of the window."""
@@ -46,6 +51,7 @@ class FrozenFrame(CameraFault):
         return self._held.copy()
 
 
+@fault_type("mud")
 @dataclass
 class Mud(CameraFault):
     """Opaque brown blobs that stay put for the window, covering about ``severity`` / 2 of the image."""
@@ -68,6 +74,7 @@ class Mud(CameraFault):
         return np.where(self._mask, mud, image).astype(np.uint8)
 
 
+@fault_type("heavy_noise")
 class HeavyNoise(CameraFault):
     """Sensor noise: Gaussian, standard deviation 80 grey levels at severity 1."""
 
@@ -76,6 +83,7 @@ class HeavyNoise(CameraFault):
         return np.clip(noisy, 0, 255).astype(np.uint8)
 
 
+@fault_type("glare")
 class Glare(CameraFault):
     """Over-exposure (gain up to 4x) and a bright flare near the top of the frame."""
 
@@ -87,6 +95,7 @@ class Glare(CameraFault):
         return np.clip(out + 255 * self.severity * flare[..., None], 0, 255).astype(np.uint8)
 
 
+@fault_type("motion_blur")
 class MotionBlur(CameraFault):
     """Blur along the image rows, up to 31 px at severity 1."""
 
@@ -97,6 +106,7 @@ class MotionBlur(CameraFault):
         return cv2.filter2D(image, -1, k)
 
 
+@fault_type("water_droplets")
 @dataclass
 class WaterDroplets(CameraFault):
     """Round drops that blur and brighten what is behind them; about 40 drops at severity 1, fixed."""
@@ -115,6 +125,3 @@ class WaterDroplets(CameraFault):
         blurred = cv2.GaussianBlur(image, (0, 0), 6.0).astype(np.float32) * 1.1 + 12
         return np.where(mask[..., None] > 0, np.clip(blurred, 0, 255), image).astype(np.uint8)
 
-
-CAMERA_FAULTS = {"camera_dropout": CameraDropout, "frozen_frame": FrozenFrame, "mud": Mud,
-                 "heavy_noise": HeavyNoise, "glare": Glare, "motion_blur": MotionBlur, "water_droplets": WaterDroplets}

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.faults.window import Fault
-from sim.sensors.lidar import LidarScan
+from sim.faults.window import Fault, fault_type
+from sim.sensors.measurements import LidarScan
 
 
 def _subset(scan: LidarScan, keep: np.ndarray) -> LidarScan:
@@ -22,13 +22,19 @@ def _subset(scan: LidarScan, keep: np.ndarray) -> LidarScan:
 class LidarFault(Fault):
     """Base: a window (judged at the sweep's end time) and a severity in [0, 1]."""
 
-    def apply(self, scan: LidarScan, rng: np.random.Generator) -> LidarScan:
-        return self.corrupt(scan, rng) if self.window.active(scan.t_end) else scan
+    sensor = "lidar"
+
+    def stamp(self, scan: LidarScan) -> float:
+        return scan.t_end
+
+    def transform(self, scan: LidarScan, rng: np.random.Generator) -> LidarScan:
+        return self.corrupt(scan, rng)
 
     def corrupt(self, scan: LidarScan, rng: np.random.Generator) -> LidarScan:
         raise NotImplementedError
 
 
+@fault_type("lidar_dropout")
 class LidarDropout(LidarFault):
     """Sweeps keep coming but hold no points."""
 
@@ -36,6 +42,7 @@ class LidarDropout(LidarFault):
         return _subset(scan, np.zeros(len(scan.ring), bool))
 
 
+@fault_type("dead_rings")
 @dataclass
 class DeadRings(LidarFault):
     """A share (``severity``) of the 32 lasers return nothing; which ones is drawn once."""
@@ -49,6 +56,7 @@ class DeadRings(LidarFault):
         return _subset(scan, ~np.isin(scan.ring, self._dead))
 
 
+@fault_type("range_noise")
 class RangeNoise(LidarFault):
     """Extra range noise along each ray, standard deviation up to 0.5 m."""
 
@@ -59,6 +67,7 @@ class RangeNoise(LidarFault):
         return dataclasses.replace(scan, points_lidar=(p * scale).astype(np.float32))
 
 
+@fault_type("dust")
 class Dust(LidarFault):
     """A lower return rate: each point survives with probability 1 - 0.9 severity."""
 
@@ -66,9 +75,11 @@ class Dust(LidarFault):
         return _subset(scan, rng.random(len(scan.ring)) >= 0.9 * self.severity)
 
 
+@fault_type("scan_delay")
 @dataclass
 class ScanDelay(LidarFault):
-    """Sweeps ending in the window arrive ``delay_s`` late (``severity`` scales 0-2 s if unset)."""
+    """Sweeps ending in the window arrive ``delay_s`` late (``severity`` scales 0-2 s if unset), stamped with
+    their true times; the stream stays in order (the delivery holds later sweeps behind a late one)."""
 
     delay_s: float | None = None
 
@@ -80,6 +91,3 @@ class ScanDelay(LidarFault):
     def corrupt(self, scan, rng):
         return scan
 
-
-LIDAR_FAULTS = {"lidar_dropout": LidarDropout, "dead_rings": DeadRings, "range_noise": RangeNoise, "dust": Dust,
-                "scan_delay": ScanDelay}

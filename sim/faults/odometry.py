@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.faults.window import Fault
-from sim.sensors.odometry import OdometrySample
+from sim.faults.window import Fault, fault_type
+from sim.sensors.measurements import OdometrySample
 
 
 def _offset(yaw_rad: float, dx: float, dy: float) -> np.ndarray:
@@ -25,9 +25,12 @@ def _offset(yaw_rad: float, dx: float, dy: float) -> np.ndarray:
 class OdometryFault(Fault):
     """Base: ``error`` is the pose offset (4x4) after the given seconds of the window."""
 
-    def apply(self, sample: OdometrySample, rng: np.random.Generator) -> OdometrySample:
-        if not self.window.active(sample.t):
-            return sample
+    sensor = "odometry"
+
+    def stamp(self, sample: OdometrySample) -> float:
+        return sample.t
+
+    def transform(self, sample: OdometrySample, rng: np.random.Generator) -> OdometrySample:
         E = self.error(sample.t - self.window.start_s)
         T = sample.pose_base_in_world.copy()
         T[:3, :3] = E[:3, :3] @ T[:3, :3]  # the heading turns about the vehicle, the position shifts
@@ -38,6 +41,7 @@ class OdometryFault(Fault):
         raise NotImplementedError
 
 
+@fault_type("odometry_drift")
 class OdometryDrift(OdometryFault):
     """Bias growing at up to 2 deg/s of yaw and 0.5 m/s of translation (world frame) at severity 1."""
 
@@ -46,11 +50,10 @@ class OdometryDrift(OdometryFault):
         return _offset(np.deg2rad(2.0) * s, 0.5 * s, 0.25 * s)
 
 
+@fault_type("odometry_jump")
 class OdometryJump(OdometryFault):
     """A sudden offset of up to 3 m and 10 deg at severity 1, held for the window."""
 
     def error(self, elapsed_s):
         return _offset(np.deg2rad(10.0) * self.severity, 3.0 * self.severity, -1.5 * self.severity)
 
-
-ODOMETRY_FAULTS = {"odometry_drift": OdometryDrift, "odometry_jump": OdometryJump}

@@ -4,23 +4,16 @@ draw comes from a generator seeded from the scenario seed, one stream per sensor
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from sim.faults.camera import CAMERA_FAULTS, CameraFault
-from sim.faults.lidar import LIDAR_FAULTS, LidarFault, ScanDelay
-from sim.faults.odometry import ODOMETRY_FAULTS, OdometryFault
-from sim.faults.window import FaultWindow
+from sim.faults.window import FAULTS, Fault, FaultWindow
 from sim.inputs import check_fields, check_number, show
-from sim.sensors.camera import CameraFrame
-from sim.sensors.lidar import LidarScan
-from sim.sensors.odometry import OdometrySample
+from sim.sensors.measurements import SENSORS
 
-FAULT_TYPES = {**CAMERA_FAULTS, **LIDAR_FAULTS, **ODOMETRY_FAULTS}
 FAULT_FIELDS = ("type", "start_s", "end_s", "severity", "delay_s")
 """What a fault spec may hold; the first three are required, ``delay_s`` is for ``scan_delay`` only."""
 MAX_DELAY_S = 10.0
@@ -37,8 +30,8 @@ def validate_fault_spec(spec: Any, where: str = "fault") -> dict[str, Any]:
         raise ValueError(f"{where}: must be a dict with {', '.join(FAULT_FIELDS)}, got {show(spec)}")
     check_fields(where, spec, FAULT_FIELDS, FAULT_FIELDS[:3])
     kind = spec["type"]
-    if not isinstance(kind, str) or kind not in FAULT_TYPES:
-        raise ValueError(f"{where}.type: unknown fault type {show(kind)} (known: {', '.join(sorted(FAULT_TYPES))})")
+    if not isinstance(kind, str) or kind not in FAULTS:
+        raise ValueError(f"{where}.type: unknown fault type {show(kind)} (known: {', '.join(sorted(FAULTS))})")
     out = {"type": kind, "start_s": check_number(f"{where}.start_s", spec["start_s"], 0.0, unit="s")}
     out["end_s"] = check_number(f"{where}.end_s", spec["end_s"], 0.0, unit="s")
     if out["end_s"] <= out["start_s"]:
@@ -54,29 +47,29 @@ def validate_fault_spec(spec: Any, where: str = "fault") -> dict[str, Any]:
 
 def sensor_of(kind: str) -> str:
     """'camera', 'lidar' or 'odometry' for a fault type name."""
-    for sensor, table in (("camera", CAMERA_FAULTS), ("lidar", LIDAR_FAULTS), ("odometry", ODOMETRY_FAULTS)):
-        if kind in table:
-            return sensor
-    raise ValueError(f"unknown fault type {kind!r} (known: {', '.join(sorted(FAULT_TYPES))})")
+    if kind not in FAULTS:
+        raise ValueError(f"unknown fault type {kind!r} (known: {', '.join(sorted(FAULTS))})")
+    return FAULTS[kind].sensor
 
 
-def make_fault(kind: str, start_s: float, end_s: float, severity: float = 1.0, **extra):
+def make_fault(kind: str, start_s: float, end_s: float, severity: float = 1.0, **extra) -> Fault:
     """A fault object from its type name and window."""
     sensor_of(kind)  # names the known types when ``kind`` is not one
-    return FAULT_TYPES[kind](FaultWindow(start_s, end_s), severity, **extra)
+    return FAULTS[kind](FaultWindow(start_s, end_s), severity, **extra)
 
 
 @dataclass
 class FaultSchedule:
-    camera: list[CameraFault] = field(default_factory=list)
-    lidar: list[LidarFault] = field(default_factory=list)
-    odometry: list[OdometryFault] = field(default_factory=list)
+    """The faults of a drive, each applied to its sensor's measurements in time order."""
+
+    faults: list[Fault] = field(default_factory=list)
     seed: int = 0
     allow_overlap: bool = False
 
     def __post_init__(self) -> None:
+        self.by_sensor = {s: [f for f in self.faults if f.sensor == s] for s in SENSORS}
         if not self.allow_overlap:
-            for name, faults in (("camera", self.camera), ("lidar", self.lidar), ("odometry", self.odometry)):
+            for name, faults in self.by_sensor.items():
                 for i, a in enumerate(faults):
                     for b in faults[i + 1:]:
                         if a.window.overlaps(b.window):
@@ -85,8 +78,6 @@ class FaultSchedule:
                                              f"{b.window.end_s} s)")
         seeds = np.random.SeedSequence([self.seed, 31]).spawn(3)
         self._rng = {k: np.random.default_rng(s) for k, s in zip(("camera", "lidar", "odometry"), seeds, strict=True)}
-        self._late: deque[tuple[float, LidarScan]] = deque()
-        self._release = -np.inf
 
     @classmethod
     def from_specs(cls, specs: list[dict], seed: int = 0, allow_overlap: bool = False) -> FaultSchedule:
@@ -96,44 +87,23 @@ class FaultSchedule:
             raise ValueError(f"faults: must be a list of fault dicts, got {type(specs).__name__} {show(specs)}")
         if len(specs) > MAX_FAULTS:
             raise ValueError(f"faults: at most {MAX_FAULTS} faults, got {len(specs)}")
-        out = {"camera": [], "lidar": [], "odometry": []}
+        faults = []
         for i, spec in enumerate(specs):
             clean = validate_fault_spec(spec, f"faults[{i}]")
-            kind = clean.pop("type")
-            out[sensor_of(kind)].append(make_fault(kind, **clean))
+            faults.append(make_fault(clean.pop("type"), **clean))
         try:
-            return cls(**out, seed=seed, allow_overlap=allow_overlap)
+            return cls(faults, seed=seed, allow_overlap=allow_overlap)
         except ValueError as exc:
             raise ValueError(f"faults: {exc}") from None
 
     def windows(self) -> list[tuple[str, FaultWindow]]:
         """(type name, window) of every fault, by start time."""
-        names = {cls: name for name, cls in FAULT_TYPES.items()}
-        faults = self.camera + self.lidar + self.odometry
-        return sorted(((names[type(f)], f.window) for f in faults), key=lambda x: x[1].start_s)
+        return sorted(((f.name, f.window) for f in self.faults), key=lambda x: x[1].start_s)
 
-    def camera_frame(self, frame: CameraFrame) -> CameraFrame:
-        for f in self.camera:
-            frame = f.apply(frame, self._rng["camera"])
-        return frame
-
-    def odometry_sample(self, sample: OdometrySample) -> OdometrySample:
-        for f in self.odometry:
-            sample = f.apply(sample, self._rng["odometry"])
-        return sample
-
-    def lidar_scans(self, scan: LidarScan | None, now: float) -> list[LidarScan]:
-        """Corrupt a new sweep (None: none this step) and return the sweeps due for delivery at ``now``."""
-        if scan is not None:
-            late = 0.0
-            for f in self.lidar:
-                scan = f.apply(scan, self._rng["lidar"])
-                if isinstance(f, ScanDelay):
-                    late = max(late, f.lateness(scan))
-            # a delayed stream stays in order: nothing overtakes a late sweep
-            self._release = max(scan.t_end + late, self._release)
-            self._late.append((self._release, scan))
-        out = []
-        while self._late and self._late[0][0] <= now + 1e-9:
-            out.append(self._late.popleft()[1])
-        return out
+    def apply(self, sensor: str, measurement: Any) -> tuple[Any, float]:
+        """One measurement of ``sensor`` as its faults deliver it, and how late (s) it arrives."""
+        late = 0.0
+        for f in self.by_sensor[sensor]:
+            measurement = f.apply(measurement, self._rng[sensor])
+            late = max(late, f.lateness(measurement))
+        return measurement, late

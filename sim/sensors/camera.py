@@ -20,8 +20,8 @@ import cv2
 import mujoco
 import numpy as np
 
-from sim.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
-from sim.simulator import Simulator
+from sim.mjscene import HIDDEN_GROUP, VISIBLE_GROUP, CameraView
+from sim.sensors.measurements import CameraFrame
 from sim.world.limits import MAX_MATERIALS, WorldSizeError
 
 
@@ -41,20 +41,6 @@ class CameraSpec:
         """An output of ``width`` x ``height`` pixels rendered at twice its width and the default 1024x750
         aspect (as 1024x750 -> 512x384), the supersampling every drive uses."""
         return cls(native_width=2 * width, native_height=round(height * 750 / 384), width=width, height=height)
-
-
-@dataclass(frozen=True)
-class CameraFrame:
-    """One image with its time (s), intrinsics K (3x3) and pose T_world_camera (4x4, OpenCV axes)."""
-
-    t: float
-    image: np.ndarray
-    K: np.ndarray
-    pose_camera_in_world: np.ndarray
-
-    def __post_init__(self) -> None:
-        if self.image.ndim != 3 or self.image.shape[2] != 3 or self.image.dtype != np.uint8:
-            raise ValueError(f"image must be HxWx3 uint8, got {self.image.shape} {self.image.dtype}")
 
 
 def intrinsics(fovy_deg: float, native_w: int, native_h: int, out_w: int, out_h: int) -> np.ndarray:
@@ -88,41 +74,42 @@ def _track(camera: Camera) -> None:
 class Camera:
     """Renders the vehicle's front camera; only terrain tiles near and ahead of it are drawn."""
 
-    def __init__(self, sim: Simulator, spec: CameraSpec = CameraSpec()) -> None:
-        self.sim, self.spec = sim, spec
-        if sim.model.nmat > MAX_MATERIALS:  # MuJoCo would abort the process making the context
-            raise WorldSizeError(f"the world has {sim.model.nmat} materials, more than MuJoCo's renderer takes "
+    def __init__(self, view: CameraView, spec: CameraSpec = CameraSpec()) -> None:
+        self.view, self.spec = view, spec
+        model = view.model
+        if model.nmat > MAX_MATERIALS:  # MuJoCo would abort the process making the context
+            raise WorldSizeError(f"the world has {model.nmat} materials, more than MuJoCo's renderer takes "
                                  f"({MAX_MATERIALS}): shorten the route")
-        self.renderer = mujoco.Renderer(sim.model, spec.native_height, spec.native_width)
+        self.renderer = mujoco.Renderer(model, spec.native_height, spec.native_width)
         _track(self)
         self.option = mujoco.MjvOption()
         self.option.geomgroup[HIDDEN_GROUP] = 0
         self.option.geomgroup[3] = 0
-        self.K = intrinsics(float(sim.model.cam_fovy[sim.camera_id]), spec.native_width, spec.native_height,
+        self.K = intrinsics(float(model.cam_fovy[view.camera_id]), spec.native_width, spec.native_height,
                             spec.width, spec.height)
 
     def cull(self, pose_camera: np.ndarray) -> None:
         """Show tiles within the draw distance whose centre is not behind the camera."""
-        idx = self.sim.scene_index
+        idx = self.view.tiles
         rel = idx.tile_centres - pose_camera[:2, 3]
         fwd = pose_camera[:2, 2] / max(np.linalg.norm(pose_camera[:2, 2]), 1e-9)
         ahead = rel @ fwd
         dist = np.linalg.norm(rel, axis=1)
         show = (dist < self.spec.draw_distance_m) & ((ahead > -20.0) | (dist < 30.0))
-        groups = self.sim.model.geom_group
+        groups = self.view.model.geom_group
         for ids, visible in zip(idx.tile_geoms, show, strict=True):
             groups[ids] = VISIBLE_GROUP if visible else HIDDEN_GROUP
 
     def render(self) -> CameraFrame:
         """Render, resize and stamp the current view."""
-        T = self.sim.camera_pose()
+        T = self.view.pose()
         self.cull(T)
-        self.renderer.update_scene(self.sim.data, camera=self.sim.camera_id, scene_option=self.option)
+        self.renderer.update_scene(self.view.data, camera=self.view.camera_id, scene_option=self.option)
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_FOG] = self.spec.haze
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         native = self.renderer.render()
         img = cv2.resize(native, (self.spec.width, self.spec.height), interpolation=cv2.INTER_AREA)
-        return CameraFrame(self.sim.time, img, self.K.copy(), T)
+        return CameraFrame(self.view.time, img, self.K.copy(), T)
 
     def close(self) -> None:
         """Free the renderer's GL context; closing twice is harmless."""

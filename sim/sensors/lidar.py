@@ -14,6 +14,7 @@ import numpy as np
 
 from sim.geometry import ray_box_distance
 from sim.sensors import vlp32c
+from sim.sensors.measurements import LidarScan
 from sim.world.classes import Surface
 from sim.world.world import World
 
@@ -37,41 +38,6 @@ class LidarSpec:
     @property
     def sweep_s(self) -> float:
         return 60.0 / self.rpm
-
-
-@dataclass(frozen=True)
-class LidarScan:
-    """One sweep. Points in the sensor frame at their firing instant (N,3) float32 [m], laser id (N,),
-    time offset from ``t_start`` (N,) float32 [s], and the sensor pose T_world_lidar at start and end."""
-
-    t_start: float
-    t_end: float
-    points_lidar: np.ndarray
-    ring: np.ndarray
-    time_offset_s: np.ndarray
-    pose_start: np.ndarray
-    pose_end: np.ndarray
-    truth_surface: np.ndarray
-    """(N,) uint8 what each point hit: simulation truth for tests, never given to ALTER."""
-    azimuth_index: np.ndarray
-    """(N,) firing cycle of each point (0..cycles-1), the column of a range image."""
-
-    def __post_init__(self) -> None:
-        n = len(self.points_lidar)
-        if self.points_lidar.shape != (n, 3):
-            raise ValueError(f"points_lidar must be (N,3), got {self.points_lidar.shape}")
-        for name in ("ring", "time_offset_s", "truth_surface", "azimuth_index"):
-            if len(getattr(self, name)) != n:
-                raise ValueError(f"{name} has {len(getattr(self, name))} entries for {n} points")
-
-    def range_image(self, columns: int = 1800) -> np.ndarray:
-        """(32, columns) float32 ranges, rows from the lowest beam up, 0 where no return."""
-        img = np.zeros((vlp32c.N_LASERS, columns), np.float32)
-        row = np.argsort(vlp32c.rings_by_elevation())[self.ring]
-        col = np.minimum(self.azimuth_index * columns // max(int(self.azimuth_index.max(initial=0)) + 1, 1),
-                         columns - 1)
-        img[row, col] = np.linalg.norm(self.points_lidar, axis=1)
-        return img
 
 
 class Lidar:

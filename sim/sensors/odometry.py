@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.sensors.measurements import OdometrySample
+
 
 @dataclass(frozen=True)
 class OdometrySpec:
@@ -18,19 +20,6 @@ class OdometrySpec:
     rate_hz: float = 100.0
     yaw_noise_deg_per_sqrt_s: float = 0.0
     position_noise_m_per_sqrt_s: float = 0.0
-
-
-@dataclass(frozen=True)
-class OdometrySample:
-    """T_world_base (4x4, the chassis frame: x forward, y left, z up) and world velocity (m/s) at t (s)."""
-
-    t: float
-    pose_base_in_world: np.ndarray
-    velocity_world: np.ndarray
-
-    def __post_init__(self) -> None:
-        if self.pose_base_in_world.shape != (4, 4) or not np.all(np.isfinite(self.pose_base_in_world)):
-            raise ValueError("pose_base_in_world must be a finite 4x4 transform")
 
 
 class Odometry:
