@@ -18,9 +18,11 @@ class Method:
     display: str
     colour: str
     make: Factory | None
-    """None for a reference method, which is scored from what the run produces anyway (the labels)."""
+    """None for a reference method: the run's near-to-far labels, scored as if they were predictions."""
     alter_family: bool = False
     """ALTER or an ablation of it: its source (head or LiDAR) and heads are reported."""
+    in_samples: bool = False
+    """Shown as a column of the report's sample frames."""
 
     @property
     def reference(self) -> bool:
@@ -48,12 +50,12 @@ def _adaptive_svm(sc, cache, cfg, heads):
 
 
 METHODS: dict[str, Method] = {
-    "alter": Method("ALTER", "C0", _alter(), alter_family=True),
+    "alter": Method("ALTER", "C0", _alter(), alter_family=True, in_samples=True),
     "alter_no_ms": Method("ALTER w/o model selection", "C1", _alter(model_selection=False), alter_family=True),
     "alter_no_adapt": Method("ALTER w/o adaptation", "C2", _alter(adapt=False), alter_family=True),
-    "lidar_only": Method("LiDAR-only", "C3", _lidar_only),
+    "lidar_only": Method("LiDAR-only", "C3", _lidar_only, in_samples=True),
     "adaptive_svm": Method("Adaptive SVM", "C4", _adaptive_svm),
-    "ssl_labels": Method("Self-supervised labels*", "C7", None),
+    "ssl_labels": Method("Self-supervised labels*", "C7", None, in_samples=True),
 }
 ALTER_FAMILY = tuple(n for n, m in METHODS.items() if m.alter_family)
 REFERENCES = tuple(n for n, m in METHODS.items() if m.reference)

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from scenarios.methods import COLOURS, LABELS, online  # noqa: E402
+from scenarios.methods import COLOURS, LABELS, METHODS, online  # noqa: E402
 from scenarios.palette import TRAV_RGB  # noqa: E402
 from scenarios.schema import Scenario  # noqa: E402
 
@@ -192,7 +192,7 @@ def _cost_rgb(cost: np.ndarray) -> np.ndarray:
 
 
 def _plot_samples(path: Path, sc: Scenario, samples: list[dict]) -> None:
-    cols = ["image", "truth"] + [m for m in ("alter", "lidar_only", "ssl_labels") if m in sc.methods]
+    cols = ["image", "truth"] + [m for m in sc.methods if METHODS[m].in_samples]
     n = max(len(samples), 1)
     fig, axes = plt.subplots(n, len(cols), figsize=(3.4 * len(cols), 1.5 * n + 0.6), dpi=90, squeeze=False)
     for r, s in enumerate(samples):

@@ -78,6 +78,8 @@ class RunScoring:
         self.timeline = Timeline()
         self.entry: dict[int, float] = {}
         self.pending: dict[float, tuple] = {}
+        self.label_methods = [m for m in sc.methods if METHODS[m].reference]
+        """The references of this run: its near-to-far labels, scored when they become ready."""
         self.samples: list[dict] = []
         self.sample_times = self._sample_times(n_samples)
         self.first_head: dict[str, float | None] = {m: None for m in sc.methods if m in ALTER_FAMILY}
@@ -117,7 +119,7 @@ class RunScoring:
             self.sample_times.pop(0)
             self.samples.append({"t": t, "image": f.image.image[:rows], "truth": f.truth.traversability[:rows],
                                  "costs": {m: p.cost for m, p in f.predictions.items()}})
-        if "ssl_labels" in self.sc.methods:
+        if self.label_methods:
             self.pending[t] = (f.truth, in_f15)
 
     def _score_fault_phases(self, f: FrameRecord, t: float, filled: dict) -> None:
@@ -160,15 +162,15 @@ class RunScoring:
         return out
 
     def on_labels(self, labels) -> None:
-        """Near-to-far labels that became ready: score the evaluated ones as the ``ssl_labels`` method."""
+        """Near-to-far labels that became ready: score the evaluated ones as the reference methods."""
         for image, label in labels:
             truth = self.pending.pop(image.t, None)
             if truth is None:
                 continue
-            self.scorer.add(truth[0], {"ssl_labels": label.cost}, truth[1])
+            self.scorer.add(truth[0], dict.fromkeys(self.label_methods, label.cost), truth[1])
             for s in self.samples:
                 if s["t"] == image.t:
-                    s["costs"]["ssl_labels"] = label.cost
+                    s["costs"].update(dict.fromkeys(self.label_methods, label.cost))
 
 
 def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress: bool = True,

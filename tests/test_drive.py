@@ -6,7 +6,6 @@ import numpy as np
 
 from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
-from sim.sensors.measurements import FrameWithTruth, LidarScan, OdometrySample
 from sim.world.route import RouteSpec, Segment
 from sim.world.world import World, WorldSpec
 from tests.conftest import SMALL_TERRAIN
@@ -17,7 +16,7 @@ def test_atv_covers_500_m_at_10_mps_on_the_trail():
     world = World(WorldSpec(route=route, terrain=SMALL_TERRAIN, texture_px=16, seed=5))
     drive = Drive(world, DriveSpec(camera=None, lidar=None, truth=False))
     start = drive.sim.chassis_pose()[:3, 3].copy()
-    path = [m.pose_base_in_world[:3, 3] for m in drive.run(80.0) if isinstance(m, OdometrySample)]
+    path = [m.pose_base_in_world[:3, 3] for m in drive.run(80.0) if m.sensor == "odometry"]
     drive.close()
     assert drive.route_position_m >= 500.0
     assert drive.route_position_m / drive.sim.time >= 10.0
@@ -31,14 +30,11 @@ def test_atv_covers_500_m_at_10_mps_on_the_trail():
 
 def _drive_outputs(world: World, seconds: float):
     drive = Drive(world, DriveSpec(camera_hz=2.0, seed=11))
-    frames, scans = [], []
+    out = {"camera": [], "lidar": [], "odometry": []}
     for m in drive.run(seconds):
-        if isinstance(m, FrameWithTruth):
-            frames.append(m)
-        elif isinstance(m, LidarScan):
-            scans.append(m)
+        out[m.sensor].append(m)
     drive.close()
-    return frames, scans
+    return out["camera"], out["lidar"]
 
 
 def test_same_seed_gives_identical_images_and_scans(small_world):
