@@ -12,8 +12,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from alter.config import CostConfig, LabelConfig
 from scenarios.methods import METHODS as METHOD_TABLE
+from sim.faults.fault import FAULTS
 from sim.faults.schedule import sensor_of
-from sim.faults.window import FAULTS
 from sim.world.biome import BiomeError, load_biome
 from sim.world.limits import MAX_ROUTE_M, WorldSizeError
 from sim.world.route import RouteSpec, Segment

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 import sim  # noqa: F401  (registers the environment)
 from sim.envs.offroad_drive import OffroadDriveEnv
-from sim.faults.window import FAULTS
+from sim.faults.fault import FAULTS
 from sim.world.limits import WorldSizeError
 from tests.memory_cap import memory_cap
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sim.faults.fault import FAULTS
 from sim.faults.schedule import FaultSchedule
-from sim.faults.window import FAULTS
 from sim.sensors.delivery import Delivery
 from sim.sensors.measurements import CameraFrame, LidarScan, OdometrySample
 
@@ -147,8 +147,8 @@ def test_faults_of_one_sensor_may_not_overlap_but_different_sensors_compose():
 def test_every_fault_type_is_registered_once_under_its_name_with_its_sensor():
     """The registry is what scenarios, the environment and the schema read: a name per class, the sensor from
     the base class, and a second registration of a name is refused."""
+    from sim.faults.fault import fault_type
     from sim.faults.schedule import sensor_of
-    from sim.faults.window import fault_type
 
     assert len(FAULTS) == 14 and all(cls.name == name for name, cls in FAULTS.items())
     assert [sensor_of(k) for k in ("mud", "scan_delay", "odometry_jump")] == ["camera", "lidar", "odometry"]

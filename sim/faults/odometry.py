@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.faults.window import Fault, fault_type
+from sim.faults.fault import Fault, fault_type
 from sim.sensors.measurements import OdometrySample
 
 

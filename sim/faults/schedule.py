@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.faults.window import FAULTS, Fault, FaultWindow
+from sim.faults.fault import FAULTS, Fault, FaultWindow
 from sim.inputs import check_fields, check_number, show
 from sim.sensors.measurements import SENSORS
 
