@@ -14,6 +14,7 @@ from sim.sensors import vlp32c
 if TYPE_CHECKING:
     from sim.truth import FrameTruth
 
+
 @dataclass(frozen=True)
 class OdometrySample:
     """T_world_base (4x4, the chassis frame: x forward, y left, z up) and world velocity (m/s) at t (s)."""
