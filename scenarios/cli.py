@@ -213,7 +213,7 @@ def _bench(args: argparse.Namespace) -> int:
 
     return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
                      scenario=args.scenario, seconds=args.seconds, speed_mps=args.speed,
-                     label_process=not args.in_process)
+                     label_process=not args.in_process, methods=args.methods)
 
 
 HANDLERS = {"preview": _preview, "labels": _labels, "run": _run, "list": _list, "tables": _tables, "record": _record,

@@ -33,6 +33,22 @@ def _number(kind: type, lo: float, hi: float, lo_open: bool = False):
     return parse
 
 
+def _methods(text: str) -> tuple[str, ...] | None:
+    """An argparse type: ``all`` (None: the scenario's own methods) or a comma list of known method names."""
+    from scenarios.methods import METHODS
+
+    if text == "all":
+        return None
+    names = tuple(n.strip() for n in text.split(","))
+    unknown = [n for n in names if n not in METHODS]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(f"unknown method {unknown[0]!r} (known: all, {', '.join(METHODS)})")
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"{text!r} names a method twice")
+    return names
+
+
+_methods.__name__ = "methods"
 SEED = _number(int, 0, 2**32 - 1)
 PIXELS = _number(int, 64, 2048)
 COUNT = _number(int, 1, 10_000)
@@ -156,6 +172,8 @@ def _add_bench(sub) -> None:
                    help="loop: label in the loop's own process (default: a label process beside it)")
     b.add_argument("--speed", type=_number(float, 1, 20), default=None,
                    help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
+    b.add_argument("--methods", type=_methods, default=("alter",),
+                   help="loop: the methods to run, comma-separated, or 'all' for the scenario's (default: alter)")
     b.set_defaults(handler="bench")
 
 

@@ -13,8 +13,9 @@ from types import SimpleNamespace
 
 import pytest
 
+from scenarios.bench.limits import decoder_step, matmul_gflops, ray_cast_rate
 from scenarios.bench.loop import STAGES, MemoryTrace, children_rss_mb, loop_scenario
-from scenarios.schema import ScenarioError
+from scenarios.schema import ScenarioError, load_scenario
 from scenarios.stage_clock import StageClock
 
 
@@ -88,6 +89,22 @@ def test_a_longer_drive_stretches_route_and_windows():
         loop_scenario("forest_seq1", 4 * base.seconds)
     slow = loop_scenario("forest_seq1", 600.0, speed_mps=3.0)
     assert slow.speed_mps == 3.0 and math.isclose(sum(s.length_m for s in slow.route), 1800.0)
+
+
+def test_the_methods_flag_picks_the_scenarios_methods_or_a_list():
+    assert loop_scenario("forest_seq1", None, methods=None).methods == load_scenario("forest_seq1").methods
+    assert loop_scenario("forest_seq1", None, methods=("lidar_only", "alter")).methods == ["lidar_only", "alter"]
+    for bad, says in (("alter,nope", "unknown method 'nope'"), ("alter,alter", "names a method twice")):
+        r = subprocess.run([sys.executable, "-m", "scenarios.cli", "bench", "loop", "--methods", bad],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and says in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_limit_probes_measure_what_they_say():
+    """A decoder step's FLOPs grow with its frames; the probes give positive rates."""
+    one, two = (decoder_step(256, 64, n, "fp32", 1, repeats=1) for n in (1, 2))
+    assert 1.9 < two["gflop"] / one["gflop"] < 2.1 and one["s"] > 0
+    assert matmul_gflops("fp32", 1, n=128, seconds=0.05) > 0.1 and ray_cast_rate(1, rays=2000) > 1e4
 
 
 def test_a_bad_speed_is_a_clean_error_naming_the_flag():

@@ -31,9 +31,19 @@ def mfb_weights(target: torch.Tensor) -> torch.Tensor:
     return w.float()
 
 
+def pixel_weights(target: torch.Tensor, weights: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each pixel's weight (its class's MFB weight, 0 where unlabelled) and the target with holes as 0: what
+    the loss needs of a target, computed once for every step that trains on it."""
+    mask = torch.isfinite(target)
+    w = (mfb_weights(target) if weights is None else weights).to(target.device)[cost_bins(target)] * mask
+    return w, torch.nan_to_num(target)
+
+
+def weighted_mse(pred: torch.Tensor, w: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """sum(w (pred - y)^2) / sum(w), with ``pixel_weights``' w and y."""
+    return (w * (pred - y) ** 2).sum() / w.sum().clamp_min(1e-12)
+
+
 def masked_mfb_mse(pred: torch.Tensor, target: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
     """sum(m w (pred - y)^2) / sum(m w) over labelled pixels; ``pred`` (B,H,W), ``target`` with NaN holes."""
-    mask = torch.isfinite(target)
-    w = (mfb_weights(target) if weights is None else weights).to(pred.device)[cost_bins(target)] * mask
-    err = (pred - torch.nan_to_num(target)) ** 2
-    return (w * err).sum() / w.sum().clamp_min(1e-12)
+    return weighted_mse(pred, *pixel_weights(target, weights))

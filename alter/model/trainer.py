@@ -12,7 +12,7 @@ import torch
 from alter.model.device import autocast, resolve_precision
 from alter.model.encoded import EncodedFrame
 from alter.model.ensemble import Head
-from alter.model.loss import masked_mfb_mse, mfb_weights
+from alter.model.loss import masked_mfb_mse, pixel_weights, weighted_mse
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ def _stack(frames: list[EncodedFrame]) -> tuple[list[torch.Tensor], torch.Tensor
 def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> list[float]:
     """Train ``head`` on labelled frames for the cycle's budget; returns the loss of every step."""
     feats, target = _stack(frames)
-    weights = mfb_weights(target)
+    w, y = pixel_weights(target)
     device = target.device
     head.decoder.to(memory_format=torch.channels_last)
     head.decoder.train()
@@ -58,7 +58,7 @@ def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> lis
         head.optimizer.zero_grad()
         with autocast(cfg.precision, device):
             pred = head.decoder(feats)[:, 0]
-        loss = masked_mfb_mse(pred.float(), target, weights)
+        loss = weighted_mse(pred.float(), w, y)
         loss.backward()
         head.optimizer.step()
         losses.append(loss.item())

@@ -1,7 +1,8 @@
 """``alter-sim bench loop``: the whole closed loop (physics, camera, LiDAR, truth, labels, training,
-inference, scoring) on a scenario with ALTER alone, timed per stage, with process memory sampled along the
-drive. The pretrained heads are built (or loaded) before the clock starts; setting up the drive (compiling
-the MuJoCo model, the renderer) is timed on its own and left out of the real-time factor."""
+inference, scoring) on a scenario with ALTER alone or the methods asked for, timed per stage, with process
+memory sampled along the drive. The pretrained heads are built (or loaded) before the clock starts; setting
+up the drive (compiling the MuJoCo model, the renderer) is timed on its own and left out of the real-time
+factor."""
 
 from __future__ import annotations
 
@@ -18,12 +19,14 @@ import torch
 
 import scenarios.runner as runner
 import sim.drive
+from alter.adaptive_svm import AdaptiveSvm
 from alter.label_worker import LabelWorker
 from alter.labels import NearToFarLabeler
-from alter.learner import AlterLearner
+from alter.learner import AlterLearner, training_threads
 from alter.model.encoder import FrozenEncoder
 from alter.model.frame_cache import FrameCache, ModelInput
 from scenarios.bench.common import peak_rss_mb
+from scenarios.bench.limits import stage_limits
 from scenarios.closed_loop import FrameRecord
 from scenarios.pretrained import pretrained_heads
 from scenarios.schema import Scenario, load_scenario, validate_scenario
@@ -35,8 +38,8 @@ from sim.sensors.lidar import Lidar
 from sim.simulator import Simulator
 
 DEFAULT_SCENARIO = "forest_seq1"
-STAGES = ("physics", "render", "lidar", "truth", "labelling", "training", "encoder", "inference", "scoring",
-          "other")
+STAGES = ("physics", "render", "lidar", "truth", "labelling", "training", "encoder", "inference", "baselines",
+          "scoring", "other")
 STAGE_NOTES = {
     "physics": "MuJoCo steps and the autopilot",
     "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
@@ -47,6 +50,7 @@ STAGE_NOTES = {
     "training": "buffers, head selection, decoder training, usability check",
     "encoder": "frozen EfficientNet-Lite0 encoding of each frame (cached, shared by inference and training)",
     "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
+    "baselines": "the Adaptive SVM's features, training and prediction",
     "scoring": "metrics against truth",
     "other": "the drive loop, sensor adapters, faults, progress",
 }
@@ -61,18 +65,22 @@ def _targets() -> list[tuple[object, str, str]]:
             (LabelWorker, "result", "labelling"),
             (AlterLearner, "add_label", "training"), (AlterLearner, "predict", "inference"),
             (NearToFarLabeler, "lidar_only", "inference"), (FrameCache, "encode", "encoder"),
+            (AdaptiveSvm, "add_label", "baselines"), (AdaptiveSvm, "predict", "baselines"),
+            (AlterLearner, "_train", "training"),
             (runner.RunScoring, "on_frame", "scoring"), (runner.RunScoring, "on_labels", "scoring"),
             (runner, "run_drive", "other"), (Drive, "__init__", "setup")]
 
 
-def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = None) -> Scenario:
-    """The scenario with ALTER alone; ``seconds`` longer than the file's stretches its evaluation windows and
-    faults in proportion, and its route as far as the drive needs at ``speed_mps`` (default the file's).
-    A slower long drive keeps the world within MuJoCo's limit of 999 materials (one per 25 m terrain tile),
-    which a route of over about 2 km exceeds."""
+def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = None,
+                  methods: tuple[str, ...] | None = ("alter",)) -> Scenario:
+    """The scenario with ``methods`` (None: the file's own); ``seconds`` longer than the file's stretches its
+    evaluation windows and faults in proportion, and its route as far as the drive needs at ``speed_mps``
+    (default the file's). A slower long drive keeps the world within MuJoCo's limit of 999 materials (one per
+    25 m terrain tile), which a route of over about 2 km exceeds."""
     sc = load_scenario(name)
     raw = sc.model_dump(mode="json")
-    raw["methods"] = ["alter"]
+    if methods is not None:
+        raw["methods"] = list(methods)
     if speed_mps is not None:
         raw["speed_mps"] = speed_mps
     if seconds is not None:
@@ -168,11 +176,12 @@ def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float, la
 
 
 def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False,
-               speed_mps: float | None = None, partial: Path | None = None, label_process: bool = True) -> dict:
+               speed_mps: float | None = None, partial: Path | None = None, label_process: bool = True,
+               methods: tuple[str, ...] | None = ("alter",)) -> dict:
     """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests); ``partial`` receives
     the memory trace as it grows (removed when the run completes); ``label_process`` labels beside the loop
     (the faster way on 2 cores) rather than in it."""
-    sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps)
+    sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps, methods)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
@@ -187,11 +196,17 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
     setup_s = clock.seconds.pop("setup", 0.0)
     loop_s = sum(clock.seconds.values())
     shares = clock.shares(loop_s)
-    stage_ms = {k: round(1e3 * clock.seconds.get(k, 0.0) / max(metrics["sim_s"], 1e-9), 1) for k in STAGES}
+    sim_s = max(metrics["sim_s"], 1e-9)
+    stage_ms = {k: round(1e3 * clock.seconds.get(k, 0.0) / sim_s, 1) for k in STAGES}
+    training_s = clock.background.get("training", 0.0) * training_threads() / sim_s
+    label_s = label_cpu_s / sim_s if label_process else stage_ms["labelling"] / 1e3
+    measured = {"training": training_s, "lidar": stage_ms["lidar"] / 1e3, "truth": stage_ms["truth"] / 1e3,
+                "labelling": label_s}
     return {
         "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus".replace("  ", " "),
         "torch_threads": torch.get_num_threads(),
-        "scenario": sc.name, "image": f"{sc.camera.width}x{sc.camera.height}", "camera_hz": sc.camera.hz,
+        "scenario": sc.name, "methods": list(sc.methods), "image": f"{sc.camera.width}x{sc.camera.height}",
+        "camera_hz": sc.camera.hz,
         "speed_mps": sc.speed_mps, "route_m": round(sum(s.length_m for s in sc.route)),
         "steps_per_cycle": sc.training.steps_per_cycle, "sim_s": metrics["sim_s"],
         "realtime_factor": round(metrics["sim_s"] / loop_s, 3),
@@ -202,9 +217,11 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_share": {k: shares.get(k, 0.0) for k in STAGES},
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},
+        "training_thread_ms_per_sim_s": round(1e3 * clock.background.get("training", 0.0) / sim_s, 1),
+        "limits": stage_limits(sc, measured),
         "limiting_stage": next(iter(shares)),
         "stage_notes": STAGE_NOTES,
-        "alter_miou_h": metrics["methods"]["alter"]["miou_h"],
+        "miou_h": {m: v["miou_h"] for m, v in metrics["methods"].items()},
         "peak_rss_mb": round(peak_rss_mb()),
         "label_process_rss_mb_max": round(trace.children_peak_mb) if label_process else None,
         **trace.figures(),
