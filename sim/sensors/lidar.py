@@ -50,6 +50,7 @@ class Lidar:
         self.ring = np.tile(laser, self.n_cycles).astype(np.uint8)
         self.cycle = np.repeat(np.arange(self.n_cycles), vlp32c.N_LASERS)
         self.offset_s = self.cycle * vlp32c.CYCLE_S + vlp32c.firing_offset_s(self.ring)
+        self._offset_f32, self._cycle_i32 = self.offset_s.astype(np.float32), self.cycle.astype(np.int32)
         rate = 360.0 * spec.rpm / 60.0
         az = np.radians(spec.start_azimuth_deg + rate * self.offset_s + vlp32c.AZIMUTH_OFFSET_DEG[self.ring])
         el = np.radians(vlp32c.ELEVATION_DEG[self.ring])
@@ -87,20 +88,19 @@ class Lidar:
         r = np.minimum(np.where(face >= 0, t_hit, np.inf), self.box_range)
         idx = np.nonzero(np.isfinite(r) & (r <= self.spec.max_range_m + 1.0))[0]
         r, face = r[idx].astype(np.float64), face[idx]
+        cos_inc = np.abs(np.einsum("ij,ij->i", dirs, normal))[idx]
+        origins, dirs = origins[idx], dirs[idx]
         own = self.box_range[idx] <= r
-        hit_surface = self.world.hit_surface(face, origins[idx], dirs[idx], r)
-        surface = np.where(own, Surface.VEHICLE, hit_surface).astype(np.uint8)
-        cos_inc = np.abs(np.einsum("ij,ij->i", dirs[idx], normal[idx]))
-        r = self._penetrate(r, surface, face, cos_inc, origins[idx], dirs[idx], rng)
+        surface = np.where(own, Surface.VEHICLE, self.world.hit_surface(face, origins, dirs, r)).astype(np.uint8)
+        r = self._penetrate(r, surface, face, cos_inc, origins, dirs, rng)
         keep = (r <= self.spec.max_range_m) & (r >= self.spec.min_range_m)
         keep &= rng.random(len(r)) < self._return_probability(r, cos_inc, surface)
         idx, r, surface = idx[keep], r[keep], surface[keep]
         r = r + rng.normal(0.0, self.spec.range_noise_m, len(r))
         r = np.round(r / self.spec.range_resolution_m) * self.spec.range_resolution_m
         pts = (self.dirs_local[idx] * r[:, None]).astype(np.float32)
-        return LidarScan(t_start, t_start + self.spec.sweep_s, pts, self.ring[idx],
-                         self.offset_s[idx].astype(np.float32), _pose(pos[0], rot[0]), _pose(pos[-1], rot[-1]),
-                         surface, self.cycle[idx].astype(np.int32))
+        return LidarScan(t_start, t_start + self.spec.sweep_s, pts, self.ring[idx], self._offset_f32[idx],
+                         _pose(pos[0], rot[0]), _pose(pos[-1], rot[-1]), surface, self._cycle_i32[idx])
 
     def _penetrate(self, r, surface, face, cos_inc, origins, dirs, rng) -> np.ndarray:
         """Returns from grass come from a random height within the blades, so they land short of the ground

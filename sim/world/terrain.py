@@ -79,23 +79,29 @@ class Terrain:
         """Surface class (trail, grass, tall grass) of ground points, from the continuous trail-distance and
         grass fields: the same edges the ground textures are painted with, finer than the 0.5 m cells."""
         x, y = np.asarray(x), np.asarray(y)
+        tall, dist, half = self.sample_many((self.tall_mask, self.trail_dist, self.trail_half), x, y)
         cls = np.full(x.shape, Surface.GRASS, np.uint8)
-        cls[self.sample(self.tall_mask, x, y) > 0.5] = Surface.TALL_GRASS
-        cls[self.sample(self.trail_dist, x, y) < self.sample(self.trail_half, x, y)] = Surface.TRAIL
+        cls[tall > 0.5] = Surface.TALL_GRASS
+        cls[dist < half] = Surface.TRAIL
         return cls
 
     def sample(self, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear sample of a vertex-grid field (height, trail distance, ...) at world points."""
+        return self.sample_many((grid,), x, y)[0]
+
+    def sample_many(self, grids: tuple[np.ndarray, ...], x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
+        """``sample`` of several fields at the same points, the cells and weights found once."""
         fc = (np.asarray(x) - self.origin[0]) / self.cell_m
         fr = (np.asarray(y) - self.origin[1]) / self.cell_m
         c0 = np.clip(np.floor(fc).astype(np.int64), 0, self.shape[1] - 2)
         r0 = np.clip(np.floor(fr).astype(np.int64), 0, self.shape[0] - 2)
         tc, tr = np.clip(fc - c0, 0, 1), np.clip(fr - r0, 0, 1)
-        h = grid
-        top = h[r0, c0] * (1 - tc) + h[r0, c0 + 1] * tc
-        bot = h[r0 + 1, c0] * (1 - tc) + h[r0 + 1, c0 + 1] * tc
-        return top * (1 - tr) + bot * tr
-
+        out = []
+        for h in grids:
+            top = h[r0, c0] * (1 - tc) + h[r0, c0 + 1] * tc
+            bot = h[r0 + 1, c0] * (1 - tc) + h[r0 + 1, c0 + 1] * tc
+            out.append(top * (1 - tr) + bot * tr)
+        return out
 
 COARSE = 4
 """Long-wavelength fields are computed every COARSE cells and upsampled bilinearly (they are smooth)."""

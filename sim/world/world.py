@@ -157,7 +157,7 @@ class World:
     def cast(self, origins: np.ndarray, directions: np.ndarray, normals: bool = False) -> tuple[np.ndarray, ...]:
         """Cast rays (N,3)+(N,3) world; returns t_hit (N,) in units of |direction| (inf: none), face id
         (N,) int64 (-1: none) and, when asked, the hit faces' unit normals (N,3)."""
-        rays = np.concatenate([origins, directions], 1).astype(np.float32)
+        rays = np.concatenate([origins, directions], 1, dtype=np.float32)
         out = self.raycaster.cast_rays(o3d.core.Tensor(rays), nthreads=2)
         t = out["t_hit"].numpy()
         pid = out["primitive_ids"].numpy().astype(np.int64)
