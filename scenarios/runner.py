@@ -39,16 +39,18 @@ RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml")
 def learner_config(sc: Scenario) -> LearnerConfig:
     t, sel = sc.training, sc.selection
     return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
-                                           precision=t.precision),
+                                           precision=t.precision, batch_frames=t.batch_frames),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
                          model_selection=sel.model_selection, lidar_fallback=sel.lidar_fallback, seed=sc.seed)
 
 
 def pretrain_config(sc: Scenario) -> LearnerConfig:
-    """The learner settings of offline pretraining: the run's, with the pretraining step budget."""
+    """The learner settings of offline pretraining: the run's, with the pretraining step budget and every
+    step on the whole buffer (offline, nothing bounds its time; a head pretrained on 5-frame batches served
+    0.67 instead of 0.76 mIoU-H without adaptation on forest_seq1)."""
     cfg = learner_config(sc)
     return dataclasses.replace(cfg, train=dataclasses.replace(
-        cfg.train, steps_per_cycle=sc.training.pretrain_steps_per_cycle, train_seconds=None))
+        cfg.train, steps_per_cycle=sc.training.pretrain_steps_per_cycle, train_seconds=None, batch_frames=None))
 
 
 def build_learners(sc: Scenario, cache: FrameCache, log=print, progress: bool = True) -> dict:

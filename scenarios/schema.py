@@ -113,6 +113,8 @@ class Training(Strict):
     """Optimizer steps per cycle of the offline pretraining of the starting heads (not bound by the online
     10 s budget; the default keeps it equal to the online one)."""
     precision: Literal["auto", "fp32", "bf16"] = "auto"
+    batch_frames: int | None = Field(None, ge=1, le=64)
+    """Frames each training step draws from the cycle's 10 (None: all 10, the paper's batch)."""
 
 
 class Selection(Strict):

@@ -26,11 +26,11 @@ def _frames(encoder: FrozenEncoder, n: int, seed: int) -> list[EncodedFrame]:
     return out
 
 
-def _run(encoder, frames, steps):
+def _run(encoder, frames, steps, batch_frames=None):
     torch.manual_seed(0)
     ens = Ensemble()
     head = ens.add(UNetDecoder())
-    losses = train_cycle(head, frames, TrainConfig(steps_per_cycle=steps))
+    losses = train_cycle(head, frames, TrainConfig(steps_per_cycle=steps, batch_frames=batch_frames))
     return head, losses
 
 
@@ -52,3 +52,16 @@ def test_an_untrained_head_is_not_usable_and_runs_repeat_exactly():
     _, a = _run(encoder, frames, 5)
     _, b = _run(encoder, frames, 5)
     assert a == b
+
+
+def test_steps_on_a_random_part_of_the_buffer_learn_and_repeat_exactly():
+    """batch_frames draws a different subset each step (so the losses differ from full batches), from a
+    generator seeded by the head and the frames, so a run repeats exactly."""
+    encoder = FrozenEncoder()
+    frames = _frames(encoder, 6, 0)
+    _, full = _run(encoder, frames, 25)
+    _, a = _run(encoder, frames, 25, batch_frames=3)
+    _, b = _run(encoder, frames, 25, batch_frames=3)
+    assert a == b and a != full and a[-1] < 0.3 * a[0]
+    _, every = _run(encoder, frames, 5, batch_frames=6)
+    assert every == full[:5], "a batch of every frame is the full batch"

@@ -7,6 +7,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from alter.model.device import autocast, resolve_precision
@@ -25,8 +26,13 @@ class TrainConfig:
     l_usable: float = 6.0
     precision: str = "auto"
     """'auto' (bf16 autocast where the hardware is native at it), 'fp32' or 'bf16'."""
+    batch_frames: int | None = None
+    """Frames each step trains on, drawn at random from the cycle's training frames without replacement
+    (None: all of them, the paper's batch of 10; ALTER-NOTES allows 2-5). Fewer cost proportionally less."""
 
     def __post_init__(self) -> None:
+        if self.batch_frames is not None and self.batch_frames < 1:
+            raise ValueError(f"batch_frames must be >= 1 or None, got {self.batch_frames}")
         if self.steps_per_cycle < 0:
             raise ValueError(f"steps_per_cycle must be >= 0, got {self.steps_per_cycle}")
         if self.train_seconds is not None and self.train_seconds < 0:
@@ -41,11 +47,24 @@ def _stack(frames: list[EncodedFrame]) -> tuple[list[torch.Tensor], torch.Tensor
     return feats, torch.stack([f.label for f in frames])
 
 
-def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> list[float]:
-    """Train ``head`` on labelled frames for the cycle's budget; returns the loss of every step."""
+def _batches(frames: list[EncodedFrame], head: Head, cfg: TrainConfig):
+    """Each step's (features, weights, targets): all frames, or ``cfg.batch_frames`` of them drawn from a
+    generator seeded by the head and the frames' times (the same draws in the foreground or the background)."""
     feats, target = _stack(frames)
     w, y = pixel_weights(target)
-    device = target.device
+    if cfg.batch_frames is None or cfg.batch_frames >= len(frames):
+        while True:
+            yield feats, w, y
+    rng = np.random.default_rng([head.id, len(frames), *(int(round(f.t * 1e3)) for f in frames)])
+    while True:
+        pick = torch.from_numpy(np.sort(rng.choice(len(frames), cfg.batch_frames, replace=False)))
+        yield ([f[pick].contiguous(memory_format=torch.channels_last) for f in feats], w[pick], y[pick])
+
+
+def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> list[float]:
+    """Train ``head`` on labelled frames for the cycle's budget; returns the loss of every step."""
+    batches = _batches(frames, head, cfg)
+    device = frames[0].label.device
     head.decoder.to(memory_format=torch.channels_last)
     head.decoder.train()
     losses: list[float] = []
@@ -55,6 +74,7 @@ def train_cycle(head: Head, frames: list[EncodedFrame], cfg: TrainConfig) -> lis
             break
         if cfg.train_seconds is not None and time.perf_counter() - start >= cfg.train_seconds:
             break
+        feats, w, y = next(batches)
         head.optimizer.zero_grad()
         with autocast(cfg.precision, device):
             pred = head.decoder(feats)[:, 0]
