@@ -46,8 +46,8 @@ def learner_config(sc: Scenario) -> LearnerConfig:
 
 def pretrain_config(sc: Scenario) -> LearnerConfig:
     """The learner settings of offline pretraining: the run's, with the pretraining step budget and every
-    step on the whole buffer (offline, nothing bounds its time; a head pretrained on 5-frame batches served
-    0.67 instead of 0.76 mIoU-H without adaptation on forest_seq1)."""
+    step on the whole buffer (offline, nothing bounds its time, and smaller batches made worse starting
+    heads: docs/benchmarks.md)."""
     cfg = learner_config(sc)
     return dataclasses.replace(cfg, train=dataclasses.replace(
         cfg.train, steps_per_cycle=sc.training.pretrain_steps_per_cycle, train_seconds=None, batch_frames=None))
