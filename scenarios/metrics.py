@@ -58,6 +58,18 @@ def fill_sparse(cost: np.ndarray, step: int = 4) -> np.ndarray:
     return np.where(ok, cost, up).astype(np.float32)
 
 
+def fill_each(costs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``fill_sparse`` of each method's map, once per distinct array: methods served by the LiDAR view on a
+    frame hold the same map, and its interpolation is the costly part of scoring."""
+    done: dict[int, np.ndarray] = {}
+    out = {}
+    for m, c in costs.items():
+        if id(c) not in done:
+            done[id(c)] = fill_sparse(c)
+        out[m] = done[id(c)]
+    return out
+
+
 @dataclass
 class Confusion:
     """Truth (3 classes) x prediction (3 classes + none) pixel counts."""
@@ -65,7 +77,8 @@ class Confusion:
     counts: np.ndarray = field(default_factory=lambda: np.zeros((3, 4), np.int64))
 
     def add(self, truth_cls: np.ndarray, pred_cls: np.ndarray) -> None:
-        np.add.at(self.counts, (truth_cls, pred_cls), 1)
+        cells = truth_cls.astype(np.intp) * 4 + pred_cls
+        self.counts += np.bincount(cells.ravel(), minlength=12)[:12].reshape(3, 4)
 
     def iou(self) -> list[float | None]:
         c = self.counts

@@ -25,7 +25,7 @@ from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
 from scenarios.methods import ALTER_FAMILY, METHODS, online
-from scenarios.metrics import Scorer, fill_sparse, frame_miou
+from scenarios.metrics import Scorer, fill_each, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
@@ -103,7 +103,7 @@ class RunScoring:
         tl = self.timeline
         tl.t.append(t)
         tl.segment.append(f.segment)
-        filled = {m: fill_sparse(p.cost) for m, p in f.predictions.items()}
+        filled = fill_each({m: p.cost for m, p in f.predictions.items()})
         for m, p in f.predictions.items():
             tl.miou.setdefault(m, []).append(frame_miou(filled[m], f.truth))
             if m in self.first_head:
