@@ -69,7 +69,7 @@ _box_cache: dict = {}
 def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, width: int, height: int,
                 body_box: tuple[np.ndarray, np.ndarray] | None = None) -> FrameTruth:
     """Truth for an image of ``width`` x ``height`` with intrinsics K at T_world_camera (OpenCV axes)."""
-    d_cam = pixel_rays(K, width, height)
+    d_cam = _pixel_rays(tuple(np.asarray(K, float).ravel()), width, height)  # cached: read, never written
     R, o = pose_camera_in_world[:3, :3], pose_camera_in_world[:3, 3]
     dirs = d_cam @ R.T
     t, face = world.cast(np.broadcast_to(o, dirs.shape), dirs)
