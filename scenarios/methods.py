@@ -23,6 +23,8 @@ class Method:
     """ALTER or an ablation of it: its source (head or LiDAR) and heads are reported."""
     in_samples: bool = False
     """Shown as a column of the report's sample frames."""
+    trains_heads: bool = False
+    """Trains decoder heads online (what the loop benchmark sets against the machine's arithmetic)."""
 
     @property
     def reference(self) -> bool:
@@ -50,8 +52,9 @@ def _adaptive_svm(sc, cache, cfg, heads):
 
 
 METHODS: dict[str, Method] = {
-    "alter": Method("ALTER", "C0", _alter(), alter_family=True, in_samples=True),
-    "alter_no_ms": Method("ALTER w/o model selection", "C1", _alter(model_selection=False), alter_family=True),
+    "alter": Method("ALTER", "C0", _alter(), alter_family=True, in_samples=True, trains_heads=True),
+    "alter_no_ms": Method("ALTER w/o model selection", "C1", _alter(model_selection=False), alter_family=True,
+                          trains_heads=True),
     "alter_no_adapt": Method("ALTER w/o adaptation", "C2", _alter(adapt=False), alter_family=True),
     "lidar_only": Method("LiDAR-only", "C3", _lidar_only, in_samples=True),
     "adaptive_svm": Method("Adaptive SVM", "C4", _adaptive_svm),

@@ -13,9 +13,10 @@ import torch
 
 from alter.learner import torch_threads
 from alter.model.decoder import UNetDecoder
-from alter.model.device import autocast
+from alter.model.encoded import EncodedFrame
 from alter.model.encoder import SKIP_CHANNELS
-from alter.model.loss import pixel_weights, weighted_mse
+from alter.model.ensemble import Ensemble
+from alter.model.trainer import TrainConfig, train_cycle
 
 STRIDES = (2, 4, 8, 16, 32)
 """The encoder's skip strides, the shapes a decoder step trains on."""
@@ -36,34 +37,24 @@ def matmul_gflops(precision: str, threads: int, n: int = 1024, seconds: float = 
 
 def decoder_step(width: int, rows: int, frames: int, precision: str, threads: int,
                  repeats: int = 3) -> dict[str, float]:
-    """One training step of a fresh decoder on ``frames`` encoded frames of a ``width`` x ``rows`` model
-    input (random features, the real shapes): its FLOPs as torch counts them, its seconds, and the GFLOP/s
-    that makes."""
+    """One step of the product's training cycle (``train_cycle``) for a fresh head on ``frames`` encoded
+    frames of a ``width`` x ``rows`` model input (random features, the real shapes): its FLOPs as torch
+    counts them, its seconds, and the GFLOP/s that makes."""
     from torch.utils.flop_counter import FlopCounterMode
 
     torch.manual_seed(0)
     dtype = torch.bfloat16 if precision == "bf16" else torch.float32
-    feats = [torch.randn(frames, c, rows // s, width // s).to(dtype).contiguous(memory_format=torch.channels_last)
-             for c, s in zip(SKIP_CHANNELS, STRIDES, strict=True)]
-    w, y = pixel_weights(torch.rand(frames, rows, width) * 10)
-    dec = UNetDecoder().to(memory_format=torch.channels_last)
-    opt = torch.optim.Adam(dec.parameters(), 1e-3)
-    cpu = torch.device("cpu")
-
-    def step() -> None:
-        opt.zero_grad()
-        with autocast(precision, cpu):
-            pred = dec(feats)[:, 0]
-        weighted_mse(pred.float(), w, y).backward()
-        opt.step()
-
+    encoded = [EncodedFrame(float(i), [torch.randn(c, rows // s, width // s).to(dtype)
+                                       for c, s in zip(SKIP_CHANNELS, STRIDES, strict=True)],
+                            torch.zeros(SKIP_CHANNELS[-1]), torch.rand(rows, width) * 10) for i in range(frames)]
+    head = Ensemble().add(UNetDecoder())
+    one = TrainConfig(steps_per_cycle=1, precision=precision)
     with torch_threads(threads):
-        step()
+        train_cycle(head, encoded, one)
         with FlopCounterMode(display=False) as counter:
-            step()
+            train_cycle(head, encoded, one)
         t0 = time.perf_counter()
-        for _ in range(repeats):
-            step()
+        train_cycle(head, encoded, TrainConfig(steps_per_cycle=repeats, precision=precision))
         s = (time.perf_counter() - t0) / repeats
     gflop = counter.get_total_flops() / 1e9
     return {"gflop": round(gflop, 2), "s": round(s, 3), "gflop_per_s": round(gflop / s, 1)}
@@ -95,6 +86,7 @@ def stage_limits(sc, measured: dict[str, float]) -> dict:
     from alter.learner import training_threads
     from alter.model.device import resolve_precision
     from alter.model.frame_cache import ModelInput
+    from scenarios.methods import METHODS
     from scenarios.runner import learner_config
     from sim.sensors import vlp32c
 
@@ -103,7 +95,7 @@ def stage_limits(sc, measured: dict[str, float]) -> dict:
     threads, buffers = training_threads(), learner_config(sc).buffers
     step = decoder_step(model_in.width, model_in.rows, buffers.train_frames, precision, threads)
     peak = matmul_gflops(precision, threads)
-    learners = sum(m in ("alter", "alter_no_ms") for m in sc.methods)
+    learners = sum(METHODS[m].trains_heads for m in sc.methods)
     steps_per_s = learners * sc.training.steps_per_cycle / buffers.period_s
     out = {"training": {
         "precision": precision, "threads": threads, "learners_training": learners,
