@@ -63,11 +63,28 @@ def vertical_runs(keys_sorted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.cumsum(new) - 1, np.stack([starts, counts], 1)
 
 
+def lex_order(cols: list[np.ndarray]) -> np.ndarray:
+    """The order ``np.lexsort(cols)`` gives (the last column primary) for integer columns, by one radix
+    argsort of the columns packed into an int64 when their ranges fit in 63 bits (a third of lexsort's
+    time on a label's boxes), else by lexsort itself."""
+    if len(cols[0]) == 0:
+        return np.lexsort(cols)
+    lows = [int(c.min()) for c in cols]
+    bits = [(int(c.max()) - low).bit_length() for c, low in zip(cols, lows, strict=True)]
+    if sum(bits) > 63:
+        return np.lexsort(cols)
+    key, shift = np.zeros(len(cols[0]), np.int64), 0
+    for c, low, b in zip(cols, lows, bits, strict=True):
+        key |= (c.astype(np.int64) - low) << shift
+        shift += b
+    return np.argsort(key, kind="stable")
+
+
 def _join_along(lo: np.ndarray, extent: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Join boxes (lower corner, extent in voxels, (B,3)) that touch along ``axis`` and match in every other
     coordinate and extent. Returns the joined boxes and the new box of each old one."""
     other = [a for a in range(3) if a != axis]
-    order = np.lexsort((lo[:, axis], *(lo[:, a] for a in other), *(extent[:, a] for a in other)))
+    order = lex_order([lo[:, axis], *(lo[:, a] for a in other), *(extent[:, a] for a in other)])
     s, e = lo[order], extent[order]
     same = np.all(s[1:, other] == s[:-1, other], axis=1) & np.all(e[1:, other] == e[:-1, other], axis=1)
     new = np.r_[True, ~same | (s[1:, axis] != s[:-1, axis] + e[:-1, axis])]

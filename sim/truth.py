@@ -15,7 +15,7 @@ import numpy as np
 from sim.cost_rules import classes_from_cost, cost_from_attributes
 from sim.geometry import ray_box_distance
 from sim.world.classes import Surface
-from sim.world.world import World
+from sim.world.world import Triangles, World
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,16 @@ def _box_depth(K: np.ndarray, width: int, height: int, T_box_camera: np.ndarray,
 _box_cache: dict = {}
 
 
+def face_cost(tri: Triangles) -> np.ndarray:
+    """(F,) float32 cost of a hit on each face by the face's own surface class, computed once per world: a
+    frame's cost is then a lookup, redone per hit only where a face straddles an edge (or is the body)."""
+    held = _face_cost_cache.get("tri")
+    if held is not tri:
+        _face_cost_cache.update(tri=tri, cost=cost_from_attributes(tri.surface, tri.object_height, tri.slope_deg))
+    return _face_cost_cache["cost"]
+
+
+_face_cost_cache: dict = {}
 
 
 def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, width: int, height: int,
@@ -83,7 +93,9 @@ def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, w
         t_box = _box_depth(K, width, height, np.linalg.inv(body_box[0]) @ pose_camera_in_world, body_box[1])
         mine = t_box < depth
         surface[mine], depth[mine] = Surface.VEHICLE, t_box[mine]
-    cost = cost_from_attributes(surface, tri.object_height[f], tri.slope_deg[f])
+    cost = np.where(hit, face_cost(tri)[f], np.float32(np.nan))
+    redo = np.nonzero(hit & tri.mixed[f])[0]
+    cost[redo] = cost_from_attributes(surface[redo], tri.object_height[f[redo]], tri.slope_deg[f[redo]])
     cost[surface == Surface.VEHICLE] = np.nan
     rng_m = depth * _ray_norms(tuple(np.asarray(K, float).ravel()), width, height)
     shape = (height, width)

@@ -5,7 +5,7 @@ import numpy as np
 from alter.config import LabelConfig
 from alter.frames import CameraImage
 from alter.labels import camera_wedge
-from alter.raycast import cast_boxes, cast_voxels, merge_boxes, visible_voxels
+from alter.raycast import cast_boxes, cast_voxels, lex_order, merge_boxes, visible_voxels
 from alter.voxel_map import pack
 
 K = np.array([[120.0, 0, 64], [0, 120.0, 48], [0, 0, 1]])
@@ -78,3 +78,14 @@ def test_camera_wedge_keeps_every_voxel_the_labelled_rows_can_see():
     assert len(seen) > 1000 and kept[seen].all()
     ahead = xy @ T[:2, 2] / np.linalg.norm(T[:2, 2]) >= -5.0
     assert kept.sum() < 0.5 * (ahead & (np.hypot(*xy.T) <= 105)).sum()
+
+
+def test_lex_order_is_lexsorts_order_packed_or_not():
+    """The packed radix sort gives np.lexsort's order (last column primary, stable), and falls back to
+    lexsort when the columns' ranges do not fit in 63 bits."""
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 7, 5000):
+        cols = [rng.integers(-40, 40, n), rng.integers(0, 2, n), rng.integers(-900, 900, n), rng.integers(1, 9, n)]
+        np.testing.assert_array_equal(lex_order(cols), np.lexsort(cols))
+    wide = [rng.integers(-2**40, 2**40, 300), rng.integers(-2**40, 2**40, 300)]
+    np.testing.assert_array_equal(lex_order(wide), np.lexsort(wide))

@@ -83,3 +83,23 @@ def test_the_body_box_masks_the_pixels_it_covers_wherever_the_vehicle_is(small_w
         assert inside.sum() > 100 and mine[inside].all()
         np.testing.assert_allclose(truth.depth_m[inside], 1.5, atol=1e-4)
         assert np.isnan(truth.cost[mine]).all()
+
+
+def test_truth_cost_is_the_rule_applied_at_each_hit(small_world):
+    """The per-face cost lookup (with per-hit rules on faces that straddle an edge) equals the cost rules
+    applied to every pixel's own surface, object height and slope."""
+    sim = Simulator(small_world)
+    for _ in range(50):
+        sim.step()
+    K = intrinsics(60.0, 256, 192, 256, 192)
+    T = sim.camera_pose()
+    truth = frame_truth(small_world, K, T, 256, 192, sim.body_box())
+    u, v = np.meshgrid(np.arange(256) + 0.5, np.arange(192) + 0.5)
+    dirs = np.stack([u.ravel(), v.ravel(), np.ones(u.size)], 1) @ np.linalg.inv(K).T @ T[:3, :3].T
+    _, face = small_world.cast(np.broadcast_to(T[:3, 3], dirs.shape), dirs)
+    f = np.maximum(face, 0)
+    tri = small_world.triangles
+    assert tri.mixed[f[face >= 0]].any()  # the frame has edge faces, where the surface is decided per hit
+    expect = cost_from_attributes(truth.surface.ravel(), tri.object_height[f], tri.slope_deg[f])
+    expect[truth.surface.ravel() == Surface.VEHICLE] = np.nan
+    np.testing.assert_array_equal(truth.cost.ravel(), expect)
