@@ -192,7 +192,7 @@ def cast_voxels(idx: np.ndarray, voxel_m: float, K: np.ndarray, T_world_camera: 
                                                hidden)
     hit = np.nonzero(hit_box >= 0)[0]
     # step a hundredth of a voxel through the face that was hit (against its eye-facing normal)
-    d, n = dirs[hit], normals[hit]
+    d, n = np.take(dirs, hit, axis=0), np.take(normals, hit, axis=0)
     n *= -np.sign(np.einsum("ij,ij->i", n, d))[:, None]
     p = T_world_camera[:3, 3] + d * depth[hit, None] - n * (0.01 * voxel_m)
     found = lookup(ks, order, np.floor(p / voxel_m).astype(np.int64))

@@ -87,7 +87,7 @@ def frame_truth(world: World, K: np.ndarray, pose_camera_in_world: np.ndarray, w
     f = np.maximum(face, 0)
     surface = np.full(len(face), Surface.SKY, np.uint8)
     hit = face >= 0
-    surface[hit] = world.hit_surface(face[hit], o, dirs[hit], t[hit])
+    surface[hit] = world.hit_surface(face[hit], o, np.compress(hit, dirs, axis=0), t[hit])
     depth = np.where(face >= 0, t, np.inf).astype(np.float32)
     if body_box is not None:
         t_box = _box_depth(K, width, height, np.linalg.inv(body_box[0]) @ pose_camera_in_world, body_box[1])
