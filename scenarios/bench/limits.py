@@ -93,12 +93,13 @@ def stage_limits(sc, measured: dict[str, float]) -> dict:
     model_in = ModelInput(sc.camera.width, sc.camera.height)
     precision = resolve_precision(sc.training.precision, torch.device("cpu"))
     threads, buffers = training_threads(), learner_config(sc).buffers
-    step = decoder_step(model_in.width, model_in.rows, buffers.train_frames, precision, threads)
+    batch = min(sc.training.batch_frames or buffers.train_frames, buffers.train_frames)  # a step's frames
+    step = decoder_step(model_in.width, model_in.rows, batch, precision, threads)
     peak = matmul_gflops(precision, threads)
     learners = sum(METHODS[m].trains_heads for m in sc.methods)
     steps_per_s = learners * sc.training.steps_per_cycle / buffers.period_s
     out = {"training": {
-        "precision": precision, "threads": threads, "learners_training": learners,
+        "precision": precision, "threads": threads, "learners_training": learners, "frames_per_step": batch,
         "step_gflop": step["gflop"], "step_s_alone": step["s"], "step_gflop_per_s": step["gflop_per_s"],
         "matmul_gflop_per_s": round(peak, 1),
         "core_s_per_sim_s_measured": round(measured.get("training", 0.0), 3),
