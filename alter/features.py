@@ -128,10 +128,11 @@ def pillar_planarity(snap: VoxelSnapshot, pillar: np.ndarray, ground: np.ndarray
     ok &= compact[np.maximum(pillar, 0)] >= 0
     cell = compact[pillar[ok]]
     m = snap.n[ok].astype(np.float64)
-    st = snap.stats[ok].astype(np.float64)
+    # the sums as nine contiguous float64 rows (np.compress gathers rows at 4x boolean indexing's speed)
+    st = np.ascontiguousarray(np.compress(ok, snap.stats, axis=0).T, dtype=np.float64)
     dz = zc[ok] - g[ok]
-    cols = (st[:, 0], st[:, 1], st[:, 2] + m * dz, st[:, 3], st[:, 4], st[:, 5] + 2 * dz * st[:, 2] + m * dz**2,
-            st[:, 6], st[:, 7] + dz * st[:, 0], st[:, 8] + dz * st[:, 1])
+    cols = (st[0], st[1], st[2] + m * dz, st[3], st[4], st[5] + 2 * dz * st[2] + m * dz**2,
+            st[6], st[7] + dz * st[0], st[8] + dz * st[1])
     total = np.stack([np.bincount(cell, weights=c, minlength=len(cells)) for c in cols], 1)
     out = np.full(size * size, np.nan)
     out[cells] = planarity_from_cov(covariance_from_sums(counts[cells], total), cfg.planarity_from)

@@ -15,10 +15,14 @@ from alter.pipeline import AlterPipeline, Learner
 from scenarios.adapters import lidar_extrinsic, to_frame
 from scenarios.blas_threads import single_threaded_blas
 from scenarios.label_process import label_process_threads
+from scenarios.read_ahead import read_ahead
 from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
 from sim.truth import FrameTruth
 from sim.world.world import World
+
+READ_AHEAD_S = 5.0
+"""How far (simulated s) the drive may run ahead of the loop: about 90 MB of frames and sweeps at 512x384."""
 
 
 @dataclass(frozen=True)
@@ -48,13 +52,14 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
               on_frame: Callable[[FrameRecord], None] | None = None,
               faults: FaultSchedule | None = None, keep: bool = True,
               on_labels: Callable[[list], None] | None = None, label_process: bool = False,
-              label_config: AlterLabelConfig = AlterLabelConfig()) -> DriveResult:
+              label_config: AlterLabelConfig = AlterLabelConfig(), read_ahead_s: float = READ_AHEAD_S) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
     faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they are handed to the
     learners (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the
     result, so memory stays flat however long the drive (each frame's image and truth take ~4 MB at
     512x384). ``label_process`` labels in a process of its own, beside the drive (same results);
-    ``label_config`` sets the labelling (delay, cost)."""
+    ``label_config`` sets the labelling (delay, cost). The drive simulates on a thread of its own up to
+    ``read_ahead_s`` simulated seconds ahead of the loop (0: on the loop's thread; the same results)."""
     single_threaded_blas()  # again: the world, the drive and the learners have loaded more BLAS copies by now
     drive = Drive(world, spec, faults)
     extrinsic = lidar_extrinsic(drive.sim)
@@ -71,13 +76,16 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
         if keep:
             labels.extend(fresh)
 
-    try:
+    def measured():  # each measurement with the simulated time and route position it was made at
         for m in drive.run(seconds):
+            yield drive.sim.time, m, drive.route_position_m
+
+    try:
+        for _, m, s in read_ahead(measured(), read_ahead_s, stamp=lambda item: item[0]):
             frame = to_frame(m)
             predictions = pipe.feed(frame)
             if m.sensor != "camera":
                 continue
-            s = drive.route_position_m
             record = FrameRecord(frame, m.truth, predictions, s, world.spec.route.segment_index_at(s))
             sim_s = frame.t
             if keep:

@@ -40,6 +40,9 @@ from sim.simulator import Simulator
 DEFAULT_SCENARIO = "forest_seq1"
 STAGES = ("physics", "render", "lidar", "truth", "labelling", "training", "encoder", "inference", "baselines",
           "scoring", "other")
+DRIVE_STAGES = ("physics", "render", "lidar", "truth")
+"""The stages the drive runs: on its own thread when it reads ahead of the loop (``closed_loop.READ_AHEAD_S``),
+so their time is the drive thread's, beside the loop's own."""
 STAGE_NOTES = {
     "physics": "MuJoCo steps and the autopilot",
     "render": "MuJoCo offscreen camera render (2x supersampled, resized)",
@@ -52,7 +55,7 @@ STAGE_NOTES = {
     "inference": "head selection and decoding of each frame; the LiDAR-only view on fallback",
     "baselines": "the Adaptive SVM's features, training and prediction",
     "scoring": "metrics against truth",
-    "other": "the drive loop, sensor adapters, faults, progress",
+    "other": "the drive loop, sensor adapters, faults, progress; waiting for the drive thread's measurements",
 }
 
 
@@ -198,10 +201,11 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
     shares = clock.shares(loop_s)
     sim_s = max(metrics["sim_s"], 1e-9)
     stage_ms = {k: round(1e3 * clock.seconds.get(k, 0.0) / sim_s, 1) for k in STAGES}
+    drive_ms = {k: round(1e3 * clock.background.get(k, 0.0) / sim_s, 1) for k in DRIVE_STAGES}
     training_s = clock.background.get("training", 0.0) * training_threads() / sim_s
     label_s = label_cpu_s / sim_s if label_process else stage_ms["labelling"] / 1e3
-    measured = {"training": training_s, "lidar": stage_ms["lidar"] / 1e3, "truth": stage_ms["truth"] / 1e3,
-                "labelling": label_s}
+    measured = {"training": training_s, "lidar": (stage_ms["lidar"] + drive_ms["lidar"]) / 1e3,
+                "truth": (stage_ms["truth"] + drive_ms["truth"]) / 1e3, "labelling": label_s}
     return {
         "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus".replace("  ", " "),
         "torch_threads": torch.get_num_threads(),
@@ -218,6 +222,7 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "stage_ms_per_sim_s": stage_ms,
         "stage_calls": {k: clock.calls.get(k, 0) for k in STAGES},
         "training_thread_ms_per_sim_s": round(1e3 * clock.background.get("training", 0.0) / sim_s, 1),
+        "drive_thread_ms_per_sim_s": drive_ms,
         "limits": stage_limits(sc, measured),
         "limiting_stage": next(iter(shares)),
         "stage_notes": STAGE_NOTES,
