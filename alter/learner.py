@@ -11,6 +11,7 @@ trained, always used).
 from __future__ import annotations
 
 import contextlib
+import weakref
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -77,7 +78,8 @@ class CycleRecord:
     """The losses and usable loss are filled in when the cycle's training ends (see ``AlterLearner.wait``)."""
 
 
-_WORKERS: dict[int, ThreadPoolExecutor] = {}
+_WORKERS: dict[int, tuple[int, ThreadPoolExecutor]] = {}
+"""Each learner's training thread (by the learner's id) and the torch thread count it was pinned to."""
 
 
 def shows_anything(pixels: np.ndarray, min_std: float) -> bool:
@@ -92,14 +94,24 @@ def training_threads() -> int:
     return max(1, torch.get_num_threads() - 1)
 
 
-def _training_worker() -> ThreadPoolExecutor:
-    """One training thread per thread count, shared by the learners of a process so that their cycles queue
-    rather than compete for the cores."""
+def _training_worker(learner: object) -> ThreadPoolExecutor:
+    """A training thread of the learner's own, on ``training_threads()`` torch threads: two learners' cycles
+    run side by side on two cores while the loop waits for their heads, each on the same thread count as
+    alone (so with the same sums). It ends with the learner."""
     n = training_threads()
-    if n not in _WORKERS:
-        _WORKERS[n] = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=_pin_threads,
-                                         initargs=(n,))
-    return _WORKERS[n]
+    worker = _WORKERS.get(id(learner))
+    if worker is None or worker[0] != n:
+        pool = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=_pin_threads, initargs=(n,))
+        weakref.finalize(learner, _retire, id(learner), pool)
+        worker = _WORKERS[id(learner)] = (n, pool)
+    return worker[1]
+
+
+def _retire(key: int, pool: ThreadPoolExecutor) -> None:
+    """Let a gone learner's training thread end once its last cycle is done."""
+    if _WORKERS.get(key, (0, None))[1] is pool:
+        del _WORKERS[key]
+    pool.shutdown(wait=False)
 
 
 def _pin_threads(n: int) -> None:
@@ -177,7 +189,7 @@ class AlterLearner:
         record = CycleRecord(now, head.id, new, distances, [], float("nan"), now + self.config.publish_latency_s)
         job = (head, buffer.train, list(self.recent), record)
         if self.config.background_training:
-            result = _training_worker().submit(self._train, *job)
+            result = _training_worker(self).submit(self._train, *job)
         else:
             result = Future()
             with torch_threads(training_threads()):

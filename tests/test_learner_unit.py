@@ -3,6 +3,8 @@ all inference serves the LiDAR view."""
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import torch
 
@@ -94,8 +96,12 @@ def test_the_training_thread_keeps_its_thread_count_whatever_the_caller_sets():
     try:
         torch.set_num_threads(3)
         want = training_threads()
-        worker = _training_worker()
+        learner, other = object.__new__(AlterLearner), object.__new__(AlterLearner)
+        worker = _training_worker(learner)
         worker.submit(lambda: None).result()
+        # each learner trains on a thread of its own (two cycles side by side), pinned alike
+        mine, theirs = worker.submit(threading.get_ident), _training_worker(other).submit(threading.get_ident)
+        assert _training_worker(learner) is worker and mine.result() != theirs.result()
         torch.set_num_threads(7)
         assert worker.submit(torch.get_num_threads).result() == want == 2
     finally:

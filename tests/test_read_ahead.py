@@ -1,7 +1,7 @@
 """The drive reads ahead of the loop on a thread of its own and changes nothing the loop sees: the same
 sequence, never more than the bound ahead, the producer's error where the sequence broke, a producer stopped
 when the consumer leaves; and one closed-loop drive with and without it gives the same labels, predictions
-and training, bit for bit."""
+and training, bit for bit, with two learners training side by side."""
 
 from __future__ import annotations
 
@@ -76,20 +76,22 @@ def test_leaving_early_stops_the_producer():
 SPEC = DriveSpec(camera_hz=1.4, camera=CameraSpec(native_width=256, native_height=188, width=128, height=128))
 
 
-def _drive(world, read_ahead_s: float):
+def _drive(world, read_ahead_s: float, learners: int = 1):
     torch.manual_seed(0)
     cache = FrameCache(FrozenEncoder(), ModelInput(128, 128))
-    alter = AlterLearner(cache, LearnerConfig(train=TrainConfig(steps_per_cycle=2, l_usable=1e9),
-                                              publish_latency_s=2.0))
+    config = LearnerConfig(train=TrainConfig(steps_per_cycle=2, l_usable=1e9), publish_latency_s=2.0)
+    alters = {f"alter{k}": AlterLearner(cache, config) for k in range(learners)}
     seen_drive_thread = []
-    out = run_drive(world, 20.0, {"alter": alter, "lidar_only": LidarOnly()}, SPEC, read_ahead_s=read_ahead_s,
+    out = run_drive(world, 20.0, {**alters, "lidar_only": LidarOnly()}, SPEC, read_ahead_s=read_ahead_s,
                     on_frame=lambda f: seen_drive_thread.append(
                         any(t.name == "alter-sim-drive" for t in threading.enumerate())))
-    return out, alter, seen_drive_thread
+    return out, list(alters.values()), seen_drive_thread
 
 
 def test_a_drive_read_ahead_gives_the_same_labels_predictions_and_training(small_world):
-    (a, la, inline), (b, lb, ahead) = _drive(small_world, 0.0), _drive(small_world, 5.0)
+    """One learner on the loop's thread's drive, against two on a drive read ahead (their cycles on a training
+    thread each, side by side): the same labels, predictions and losses."""
+    (a, (la,), inline), (b, (lb, lb2), ahead) = _drive(small_world, 0.0), _drive(small_world, 5.0, learners=2)
     assert not any(inline) and any(ahead)  # (the drive thread ends when the drive does, before the last frames)
     assert len(a.labels) >= 20 and len(a.labels) == len(b.labels)
     for (ia, x), (ib, y) in zip(a.labels, b.labels, strict=True):
@@ -99,7 +101,8 @@ def test_a_drive_read_ahead_gives_the_same_labels_predictions_and_training(small
     for fa, fb in zip(a.frames, b.frames, strict=True):
         assert (fa.route_m, fa.segment, fa.image.t) == (fb.route_m, fb.segment, fb.image.t)
         np.testing.assert_array_equal(fa.truth.cost, fb.truth.cost)
-        for name in ("alter", "lidar_only"):
-            assert fa.predictions[name].source == fb.predictions[name].source
-            np.testing.assert_array_equal(fa.predictions[name].cost, fb.predictions[name].cost)
-    assert len(la.cycles) >= 1 and [c.losses for c in la.cycles] == [c.losses for c in lb.cycles]
+        for name, other in (("alter0", "alter0"), ("alter0", "alter1"), ("lidar_only", "lidar_only")):
+            assert fa.predictions[name].source == fb.predictions[other].source
+            np.testing.assert_array_equal(fa.predictions[name].cost, fb.predictions[other].cost)
+    losses = [c.losses for c in la.cycles]
+    assert len(losses) >= 1 and losses == [c.losses for c in lb.cycles] == [c.losses for c in lb2.cycles]
