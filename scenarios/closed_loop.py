@@ -80,8 +80,9 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
         for m in drive.run(seconds):
             yield drive.sim.time, m, drive.route_position_m
 
+    stream = read_ahead(measured(), read_ahead_s, stamp=lambda item: item[0])
     try:
-        for _, m, s in read_ahead(measured(), read_ahead_s, stamp=lambda item: item[0]):
+        for _, m, s in stream:
             frame = to_frame(m)
             predictions = pipe.feed(frame)
             if m.sensor != "camera":
@@ -96,6 +97,7 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
         pipe.wait()
         take_labels()
     finally:
+        stream.close()  # the drive's thread stops before the drive (and the renderer it may be using) closes
         pipe.close()
         drive.close()
     return DriveResult(frames, labels, pipe, sim_s)

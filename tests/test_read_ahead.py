@@ -106,3 +106,12 @@ def test_a_drive_read_ahead_gives_the_same_labels_predictions_and_training(small
             np.testing.assert_array_equal(fa.predictions[name].cost, fb.predictions[other].cost)
     losses = [c.losses for c in la.cycles]
     assert len(losses) >= 1 and losses == [c.losses for c in lb.cycles] == [c.losses for c in lb2.cycles]
+
+
+def test_an_error_in_the_loop_stops_the_drive_thread_before_the_drive_closes(small_world):
+    def fail(_frame):
+        raise RuntimeError("the loop failed")
+
+    with pytest.raises(RuntimeError, match="the loop failed"):
+        run_drive(small_world, 20.0, {"lidar_only": LidarOnly()}, SPEC, on_frame=fail)
+    assert not any(t.name == "alter-sim-drive" for t in threading.enumerate())
