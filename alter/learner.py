@@ -78,10 +78,6 @@ class CycleRecord:
     """The losses and usable loss are filled in when the cycle's training ends (see ``AlterLearner.wait``)."""
 
 
-_WORKERS: dict[int, tuple[int, ThreadPoolExecutor]] = {}
-"""Each learner's training thread (by the learner's id) and the torch thread count it was pinned to."""
-
-
 def shows_anything(pixels: np.ndarray, min_std: float) -> bool:
     """Whether an image (uint8, any shape) varies by at least ``min_std`` grey levels (std over every value):
     a black, white or uniformly covered frame does not."""
@@ -99,19 +95,12 @@ def _training_worker(learner: object) -> ThreadPoolExecutor:
     run side by side on two cores while the loop waits for their heads, each on the same thread count as
     alone (so with the same sums). It ends with the learner."""
     n = training_threads()
-    worker = _WORKERS.get(id(learner))
-    if worker is None or worker[0] != n:
+    held = learner.__dict__.get("_training_pool")
+    if held is None or held[0] != n:
         pool = ThreadPoolExecutor(1, thread_name_prefix="alter-train", initializer=_pin_threads, initargs=(n,))
-        weakref.finalize(learner, _retire, id(learner), pool)
-        worker = _WORKERS[id(learner)] = (n, pool)
-    return worker[1]
-
-
-def _retire(key: int, pool: ThreadPoolExecutor) -> None:
-    """Let a gone learner's training thread end once its last cycle is done."""
-    if _WORKERS.get(key, (0, None))[1] is pool:
-        del _WORKERS[key]
-    pool.shutdown(wait=False)
+        weakref.finalize(learner, pool.shutdown, wait=False)
+        held = learner.__dict__["_training_pool"] = (n, pool)
+    return held[1]
 
 
 def _pin_threads(n: int) -> None:

@@ -66,8 +66,8 @@ def _produce(items: Iterable[T], stamp: Callable[[T], float], s: _Ahead) -> None
 def read_ahead(items: Iterable[T], ahead_s: float, stamp: Callable[[T], float]) -> Iterator[T]:
     """``items`` in order, made on a thread of their own and queued up to ``ahead_s`` (simulated seconds, by
     ``stamp``) beyond the one the caller took last (the next one is made, then held back); 0 makes them on the
-    caller's thread, as a plain loop would. What
-    the producer raises is raised here after the items made before it; leaving early stops the producer."""
+    caller's thread, as a plain loop would. What the producer raises is raised here after the items made
+    before it; leaving early stops the producer."""
     if ahead_s < 0:
         raise ValueError(f"ahead_s must be >= 0, got {ahead_s}")
     if ahead_s == 0:

@@ -7,6 +7,7 @@ rules of ``sim/cost_rules.py``.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -68,8 +69,9 @@ def face_cost(tri: Triangles) -> np.ndarray:
     """(F,) float32 cost of a hit on each face by the face's own surface class, computed once per world: a
     frame's cost is then a lookup, redone per hit only where a face straddles an edge (or is the body)."""
     held = _face_cost_cache.get("tri")
-    if held is not tri:
-        _face_cost_cache.update(tri=tri, cost=cost_from_attributes(tri.surface, tri.object_height, tri.slope_deg))
+    if held is None or held() is not tri:  # a weak reference: the cache does not keep a finished world alive
+        _face_cost_cache.update(tri=weakref.ref(tri),
+                                cost=cost_from_attributes(tri.surface, tri.object_height, tri.slope_deg))
     return _face_cost_cache["cost"]
 
 
