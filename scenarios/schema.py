@@ -15,6 +15,8 @@ from scenarios.methods import METHODS as METHOD_TABLE
 from sim.faults.fault import FAULTS
 from sim.faults.schedule import sensor_of
 from sim.world.biome import BiomeError, load_biome
+from sim.world.lighting import MAX_EVENTS as MAX_LIGHT_EVENTS
+from sim.world.lighting import LightEvent, LightSchedule, validate_light_spec
 from sim.world.limits import MAX_ROUTE_M, WorldSizeError
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain_spec import TerrainSpec
@@ -168,6 +170,13 @@ class Scenario(Strict):
     training: Training = Training()
     selection: Selection = Selection()
     labels: Labelling = Labelling()
+    light: list[dict] = Field([], max_length=MAX_LIGHT_EVENTS)
+    """Light and weather events (sim/world/lighting.py): ``{at_s, ramp_s, preset}`` and/or sky fields; none:
+    the first biome's sky throughout."""
+
+    def light_events(self) -> tuple[LightEvent, ...]:
+        """The light events, checked (``validate_light_spec``)."""
+        return tuple(validate_light_spec(s, f"light[{i}]") for i, s in enumerate(self.light))
 
     @property
     def seconds(self) -> float:
@@ -199,6 +208,10 @@ class Scenario(Strict):
                         raise ValueError(f"faults: {a.type} ({a.start_s}-{a.end_s} s) and {b.type} ({b.start_s}-"
                                          f"{b.end_s} s) act on the {sensor_of(a.type)} at once: they overlap "
                                          f"(set faults_may_overlap to allow it)")
+        for i, e in enumerate(self.light_events()):
+            if e.at_s > self.seconds + 1e-9:
+                raise ValueError(f"light[{i}]: starts at {e.at_s} s, after the run's {self.seconds:.1f} s")
+        LightSchedule(load_biome(self.route[0].biome).sky, self.light_events())  # every event's sky is valid
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")
         if len(set(self.pretrained)) != len(self.pretrained):

@@ -24,6 +24,7 @@ from sim.simulator import Simulator
 from sim.truth import frame_truth
 from sim.vehicle.atv import AtvSpec
 from sim.vehicle.driver import DriverSpec, PurePursuitDriver
+from sim.world.lighting import LightEvent, LightSchedule
 from sim.world.world import World
 
 
@@ -39,6 +40,8 @@ class DriveSpec:
     atv: AtvSpec = field(default_factory=AtvSpec)
     driver: DriverSpec = field(default_factory=DriverSpec)
     seed: int = 0
+    light: tuple[LightEvent, ...] = ()
+    """Light and weather events (``sim/world/lighting.py``); none: the first biome's sky throughout."""
 
 
 class Drive:
@@ -54,6 +57,7 @@ class Drive:
         self.camera = Camera(self.sim.camera_view(), spec.camera) if spec.camera is not None else None
         box = self._lidar_box() if spec.lidar is not None else None
         self.lidar = Lidar(world, spec.lidar, box) if spec.lidar is not None else None
+        self.light = LightSchedule(world.biomes[0].sky, spec.light)
         self.steps_per_odom = max(int(round(1.0 / (spec.odometry.rate_hz * self.sim.dt))), 1)
         self.steps_per_sweep = int(round((spec.lidar.sweep_s if spec.lidar else 0.1) / self.sim.dt))
         self.steps_per_frame = int(round(1.0 / (spec.camera_hz * self.sim.dt)))
@@ -145,7 +149,8 @@ class Drive:
         return [self.lidar.scan(times, poses, float(times[0]), self.lidar_rng)]
 
     def _capture(self) -> FrameWithTruth:
-        """Render the camera now, with truth when enabled (no fault yet)."""
+        """Render the camera now, under the light of now, with truth when enabled (no fault yet)."""
+        self.camera.set_sky(self.light.at(self.sim.time))
         frame = self.camera.render()
         truth = None
         if self.spec.truth:

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import ctypes
 from dataclasses import dataclass
+from functools import lru_cache
 
 import mujoco
 import numpy as np
 
 from sim.vehicle.atv import AtvSpec, actuators_xml, atv_body_xml
+from sim.world.biome import SkySpec
 from sim.world.objects import ObjectPart
 from sim.world.textures import GroundPainter, paint_atlas
 from sim.world.world import World
@@ -23,12 +25,37 @@ EXTENT_M = 100.0
 """MuJoCo's model extent; znear, zfar and fog distances are given relative to it."""
 VISIBLE_GROUP, HIDDEN_GROUP = 0, 4
 TIMESTEP_S = 0.005
+SKY_TEXTURE_PX = 256
+"""Side of each face of the sky's gradient cube texture (texels)."""
+SUN_LIGHT = "sun"
+
+
+def sun_direction(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """The direction the sun's light travels (unit, world frame) for its azimuth and elevation (degrees)."""
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    return -np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+
+
+def _sky_texture_xml(zenith, horizon) -> str:
+    def rgb(c):
+        return " ".join(f"{v:.3f}" for v in c)
+
+    return (f'<texture name="sky" type="skybox" builtin="gradient" rgb1="{rgb(zenith)}" rgb2="{rgb(horizon)}" '
+            f'width="{SKY_TEXTURE_PX}" height="{SKY_TEXTURE_PX}"/>')
+
+
+@lru_cache(maxsize=1)
+def sky_gradient_weights() -> np.ndarray:
+    """(texels, 1) weight of the zenith colour in each texel of the sky texture (the horizon's is 1 - w):
+    MuJoCo's own gradient, read from a sky made white at the zenith and black at the horizon."""
+    xml = f"<mujoco><asset>{_sky_texture_xml((1, 1, 1), (0, 0, 0))}</asset></mujoco>"
+    model = mujoco.MjModel.from_xml_string(xml)
+    return (model.tex_data.reshape(-1, 3)[:, :1] / 255.0).astype(np.float32)
 
 
 def _base_xml(world: World, atv: AtvSpec, width: int, height: int) -> str:
     sky = world.biomes[0].sky
-    az, el = np.radians(sky.sun_azimuth_deg), np.radians(sky.sun_elevation_deg)
-    sun = -np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    sun = sun_direction(sky.sun_azimuth_deg, sky.sun_elevation_deg)
     start, yaw = world.start_pose()
     start = start + [0, 0, atv.ride_height_m + 0.05]
 
@@ -49,11 +76,10 @@ def _base_xml(world: World, atv: AtvSpec, width: int, height: int) -> str:
     <rgba fog="{rgb(sky.haze_color)} 1" haze="{rgb(sky.haze_color)} 1"/>
   </visual>
   <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="{rgb(sky.zenith)}" rgb2="{rgb(sky.horizon)}"
-             width="256" height="256"/>
+    {_sky_texture_xml(sky.zenith, sky.horizon)}
   </asset>
   <worldbody>
-    <light name="sun" directional="true" castshadow="false" dir="{sun[0]:.4f} {sun[1]:.4f} {sun[2]:.4f}"
+    <light name="{SUN_LIGHT}" directional="true" castshadow="false" dir="{sun[0]:.4f} {sun[1]:.4f} {sun[2]:.4f}"
            diffuse="{rgb(sky.sun_color)}" specular="0.05 0.05 0.05" pos="0 0 500"/>
     {atv_body_xml(atv, start, yaw)}
   </worldbody>
@@ -84,6 +110,8 @@ class CameraView:
     data: mujoco.MjData
     camera_id: int
     tiles: SceneIndex
+    sky: SkySpec | None = None
+    """The sky the scene was compiled under (its first biome's)."""
 
     def pose(self) -> np.ndarray:
         """T_world_camera (4x4) now, in the OpenCV convention (x right, y down, z forward)."""

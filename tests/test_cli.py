@@ -20,10 +20,10 @@ def test_preview_writes_a_contact_sheet(tmp_path):
 
 
 def test_unknown_biome_is_a_clean_error(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "scenarios.cli", "preview", "--biome", "desert", "--seconds", "2",
+    proc = subprocess.run([sys.executable, "-m", "scenarios.cli", "preview", "--biome", "moonscape", "--seconds", "2",
                            "--out", str(tmp_path / "x")], capture_output=True, text=True)
     assert proc.returncode == 2
-    assert "desert" in proc.stderr and "Traceback" not in proc.stderr
+    assert "moonscape" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "x").exists()
 
 

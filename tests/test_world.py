@@ -67,7 +67,7 @@ def test_forest_and_hill_biomes_differ():
 
 def test_bad_biome_files_name_the_field(tmp_path):
     with pytest.raises(BiomeError, match="neither a bundled biome"):
-        load_biome("desert")
+        load_biome("moonscape")
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nterrain: {roll_amplitude_m: -1}\n")
     with pytest.raises(BiomeError, match="terrain"):

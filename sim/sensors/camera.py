@@ -21,7 +21,9 @@ import mujoco
 import numpy as np
 
 from sim.mjscene import HIDDEN_GROUP, VISIBLE_GROUP, CameraView
+from sim.sensors.camera_light import SceneLight
 from sim.sensors.measurements import CameraFrame
+from sim.world.biome import SkySpec
 from sim.world.limits import MAX_MATERIALS, WorldSizeError
 
 
@@ -87,6 +89,15 @@ class Camera:
         self.option.geomgroup[3] = 0
         self.K = intrinsics(float(model.cam_fovy[view.camera_id]), spec.native_width, spec.native_height,
                             spec.width, spec.height)
+        self.light = SceneLight(model, view.data, self.renderer)
+        self.sky = view.sky
+        """The sky the scene renders under now (None: as compiled, unknown)."""
+
+    def set_sky(self, sky: SkySpec) -> None:
+        """Render under ``sky`` (sun, ambient light, sky gradient, haze) from the next frame on."""
+        if sky != self.sky:
+            self.light.apply(sky)
+            self.sky = sky
 
     def cull(self, pose_camera: np.ndarray) -> None:
         """Show tiles within the draw distance whose centre is not behind the camera."""
