@@ -83,8 +83,9 @@ def _distances(args: argparse.Namespace) -> int:
     from alter.log import LogError, SensorLog
     from sim.output_dir import json_output
 
-    if args.json is not None:  # an empty --json is refused, not ignored
-        check_output_file(Path(args.json), args.overwrite)
+    for flag in (args.json, args.plot):  # an empty --json or --plot is refused, not ignored
+        if flag is not None:
+            check_output_file(Path(flag), args.overwrite)
     try:
         logs = [SensorLog(p) for p in args.log]  # every log checked before the encoder loads
         for log in logs:
@@ -113,6 +114,11 @@ def _distances(args: argparse.Namespace) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json_output(out))
         print(f"distances: wrote {args.json}")
+    if args.plot:
+        from scenarios.distance_figure import distance_matrix_png
+
+        distance_matrix_png(table, args.window, cfg.cd_new, cfg.cd_lidar, Path(args.plot))
+        print(f"distances: wrote {args.plot}")
     return 0
 
 
@@ -159,6 +165,7 @@ def _tables(args: argparse.Namespace) -> int:
 def _record(args: argparse.Namespace) -> int:
     route = _drive_world(args.biome, args.seconds, args.seed,
                          f"--seconds {args.seconds:g} at --speed {args.speed:g} m/s", speed_mps=args.speed)
+    light = _light_flag(args.light)
     check_output_dir(Path(args.out), args.overwrite)
     from tqdm import tqdm
 
@@ -171,9 +178,9 @@ def _record(args: argparse.Namespace) -> int:
     world = World(WorldSpec(route=route, seed=args.seed))
     camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
-                     truth=not args.no_truth, seed=args.seed)
+                     truth=not args.no_truth, seed=args.seed, light=light)
     source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,
-              "camera_hz": args.hz, "speed_mps": args.speed}
+              "camera_hz": args.hz, "speed_mps": args.speed, "light": args.light}
     with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
         out = record_drive(world, spec, args.seconds, Path(args.out), source,
                            progress=lambda t: bar.update(round(t, 1) - bar.n))
@@ -184,6 +191,18 @@ def _record(args: argparse.Namespace) -> int:
     print(f"record: wrote {out}: {log.duration_s:.1f} s, {len(log.camera['t'])} images, {len(log.lidar['t_end'])} "
           f"sweeps, {len(log.odometry['t'])} poses, {size_mb:.0f} MB (format: docs/log-format.md)")
     return 0
+
+
+def _light_flag(preset: str | None) -> tuple:
+    """``--light``: the drive's light events (the preset from the start; none without the flag)."""
+    if preset is None:
+        return ()
+    from sim.world.lighting import validate_light_spec
+
+    try:
+        return (validate_light_spec({"at_s": 0.0, "preset": preset}, "--light"),)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("--light.preset", "--light", 1)) from None
 
 
 def _drive_world(biome: str, seconds: float, seed: int, flags: str, **route_args):

@@ -123,6 +123,8 @@ def _add_record(sub) -> None:
     rec.add_argument("--hz", type=_number(float, 0.1, 30), default=2.0, help="camera frames per second")
     rec.add_argument("--speed", type=_number(float, 1, 20), default=12.0, help="autopilot cruise speed (m/s)")
     rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
+    rec.add_argument("--light", default=None,
+                     help="drive under a light preset (dusk, golden_hour, overcast, fog) or a preset YAML path")
     rec.add_argument("--quiet", action="store_true", help="no progress bar")
     rec.set_defaults(handler="record")
 
@@ -136,7 +138,8 @@ def _add_distances(sub) -> None:
     dist.add_argument("--width", type=PIXELS, default=512, help="model input width (pixels)")
     dist.add_argument("--height", type=PIXELS, default=384, help="model input height before the top-half crop")
     dist.add_argument("--json", help="also write the table to this file")
-    dist.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
+    dist.add_argument("--plot", help="also draw the matrix of median distances to this PNG")
+    dist.add_argument("--overwrite", action="store_true", help="replace the --json and --plot files if they exist")
     dist.add_argument("--quiet", action="store_true", help="no progress bars")
     dist.set_defaults(handler="distances")
 

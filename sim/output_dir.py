@@ -92,7 +92,10 @@ def check_output_file(path: Path, overwrite: bool = False, flag: str = "--json")
         raise OutputError(f"{flag} {path}: exists and is not a file")
     if exists and not overwrite:
         raise OutputError(f"{flag} {path}: exists; pass --overwrite to replace it, or name a new file")
-    if exists and not is_our_json(path):
+    if exists and path.suffix.lower() == ".png" and not is_our_png(path):
+        raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no \"{PNG_SOFTWARE}\" tag in "
+                          f"it): refusing to replace it even with --overwrite")
+    if exists and path.suffix.lower() != ".png" and not is_our_json(path):
         raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no \"{JSON_KEY}\": "
                           f"\"alter-sim\" in it): refusing to replace it even with --overwrite")
     _check_writable(path, flag)
@@ -107,6 +110,21 @@ def is_our_json(path: Path) -> bool:
     except (OSError, ValueError, RecursionError):
         return False
     return isinstance(doc, dict) and doc.get(JSON_KEY) == "alter-sim"
+
+
+PNG_SOFTWARE = "Software: alter-sim"
+"""The text chunk of every PNG this tool writes as a named output file (``savefig(metadata=PNG_METADATA)``)."""
+PNG_METADATA = {"Software": "alter-sim"}
+
+
+def is_our_png(path: Path) -> bool:
+    """Whether ``path`` is a PNG this tool wrote (its text chunk says Software: alter-sim)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 16)
+    except OSError:
+        return False
+    return head.startswith(b"\x89PNG") and b"tEXtSoftware\x00alter-sim" in head
 
 
 def json_output(doc: dict) -> str:

@@ -94,6 +94,25 @@ def test_record_command_writes_a_log(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+def test_record_under_a_light_preset(tmp_path, capsys):
+    """``--light dusk`` records the same drive darker, and says so in the log's source; a bad preset is refused
+    before anything is written."""
+    means = {}
+    for light in (None, "dusk"):
+        out = tmp_path / str(light)
+        flags = [] if light is None else ["--light", light]
+        assert main(["record", "--biome", "hill", "--seconds", "1", "--out", str(out), "--width", "64", "--height",
+                     "48", "--no-truth", "--quiet", *flags]) == 0
+        log = SensorLog(out)
+        assert log.meta["source"]["light"] == light
+        means[light] = np.mean([log.image(i).image.mean() for i in range(len(log.camera["t"]))])
+    assert means["dusk"] < 0.6 * means[None]
+    assert main(["record", "--biome", "hill", "--seconds", "1", "--out", str(tmp_path / "x"), "--light", "noon",
+                 "--quiet"]) == 2
+    assert "--light 'noon': neither a bundled preset" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
 def test_distances_tell_a_log_from_its_blacked_out_copy(live_and_log, tmp_path, capsys):
     """Model selection's view of two logs: a log's windows lie close to its own bank, a black camera far past
     CD_LiDAR, so it would fall back; the JSON holds the same table."""
@@ -111,3 +130,19 @@ def test_distances_tell_a_log_from_its_blacked_out_copy(live_and_log, tmp_path, 
     assert table["black"]["forest"]["min"] > 0.75 and table["forest"]["black"]["min"] > 0.75
     assert table["black"]["black"]["max"] < 1e-5
     assert main(["distances", str(tmp_path / "nowhere"), "--quiet"]) == 2
+
+
+def test_distances_plot_the_matrix(live_and_log, tmp_path, capsys):
+    """``--plot`` draws the matrix; it is replaced only with --overwrite, and a PNG alter-sim did not write
+    never."""
+    *_, log = live_and_log
+    plot = tmp_path / "m.png"
+    argv = ["distances", str(log.path), "--window", "4", "--width", "128", "--height", "128", "--quiet", "--plot",
+            str(plot)]
+    assert main(argv) == 0
+    image = cv2.imread(str(plot))
+    assert image is not None and image.shape[0] > 150 and image.std() > 10
+    assert main(argv) == 2 and "--overwrite" in capsys.readouterr().err
+    assert main([*argv, "--overwrite"]) == 0
+    cv2.imwrite(str(plot), image)  # the same picture, written by someone else
+    assert main([*argv, "--overwrite"]) == 2 and "not written by alter-sim" in capsys.readouterr().err
