@@ -10,7 +10,7 @@ from pathlib import Path
 
 from scenarios.cli_gate import gate_command
 from scenarios.cli_parser import build_parser
-from sim.output_dir import check_output_dir, check_output_file, write_atomically
+from sim.output_dir import check_output_dir, check_output_file, write_atomically, write_file_atomically
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
@@ -83,9 +83,9 @@ def _distances(args: argparse.Namespace) -> int:
     from alter.log import LogError, SensorLog
     from sim.output_dir import json_output
 
-    for flag in (args.json, args.plot):  # an empty --json or --plot is refused, not ignored
-        if flag is not None:
-            check_output_file(Path(flag), args.overwrite)
+    for flag, path in (("--json", args.json), ("--plot", args.plot)):  # an empty one is refused, not ignored
+        if path is not None:
+            check_output_file(Path(path), args.overwrite, flag)
     try:
         logs = [SensorLog(p) for p in args.log]  # every log checked before the encoder loads
         for log in logs:
@@ -119,6 +119,37 @@ def _distances(args: argparse.Namespace) -> int:
 
         distance_matrix_png(table, args.window, cfg.cd_new, cfg.cd_lidar, Path(args.plot))
         print(f"distances: wrote {args.plot}")
+    return 0
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    check_output_file(out, args.overwrite, "--out")
+    from alter.log import LogError
+    from scenarios.calibrate import environment_of
+
+    groups = [environment_of(spec) for spec in args.log]  # every log found before the encoder loads
+    for name, path in groups:
+        if not path.is_dir():
+            raise ValueError(f"{path}: no such log directory (environment {name})")
+    from tqdm import tqdm
+
+    from alter.model.encoder import FrozenEncoder
+    from alter.model.frame_cache import FrameCache, ModelInput
+    from alter.selection_calibration import CalibrationError
+    from scenarios.calibrate import profile_text, run_calibration, summary
+
+    cache = FrameCache(FrozenEncoder(), ModelInput(args.width, args.height))
+    with tqdm(unit="frame", desc="encode", disable=args.quiet) as bar:
+        try:
+            cal, logs = run_calibration(args.log, cache, args.every, args.seed,
+                                        lambda name, done, total: _tick(bar, done, total))
+        except (LogError, CalibrationError) as exc:
+            raise ValueError(str(exc)) from None
+    encoder = f"EfficientNet-Lite0 (ImageNet, frozen), {args.width}x{args.height} input, top half"
+    write_file_atomically(out, profile_text(args.name or out.stem, cal, logs, encoder))
+    print(summary(cal))
+    print(f"calibrate: wrote {out} (a scenario names it as selection: {{profile: {out}}})")
     return 0
 
 
@@ -236,7 +267,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 HANDLERS = {"preview": _preview, "labels": _labels, "run": _run, "list": _list, "tables": _tables, "record": _record,
-            "distances": _distances, "gate": gate_command, "bench": _bench}
+            "distances": _distances, "calibrate": _calibrate, "gate": gate_command, "bench": _bench}
 
 
 def main(argv: list[str] | None = None) -> int:

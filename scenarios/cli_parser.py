@@ -144,6 +144,22 @@ def _add_distances(sub) -> None:
     dist.set_defaults(handler="distances")
 
 
+def _add_calibrate(sub) -> None:
+    cal = sub.add_parser("calibrate", help="choose model selection's thresholds for this encoder from sensor logs")
+    cal.add_argument("log", nargs="+", help="sensor log directories, each [ENVIRONMENT=]PATH (by default a log "
+                                            "recorded here is grouped by its biome and light); two environments "
+                                            "at least")
+    _outputs(cal, None, "the selection profile to write (YAML; scenarios name it as selection: {profile: PATH})",
+             required=True)
+    cal.add_argument("--name", default=None, help="the profile's name (default: the --out file's stem)")
+    cal.add_argument("--every", type=COUNT, default=1, help="encode every N-th image only")
+    cal.add_argument("--width", type=PIXELS, default=512, help="model input width (pixels)")
+    cal.add_argument("--height", type=PIXELS, default=384, help="model input height before the top-half crop")
+    cal.add_argument("--seed", type=SEED, default=0, help="seed of the degenerate views' random draws")
+    cal.add_argument("--quiet", action="store_true", help="no progress bar")
+    cal.set_defaults(handler="calibrate")
+
+
 def _add_gate(sub) -> None:
     g = sub.add_parser("gate", help="the CI regression gate: run the CI scenarios, compare with the baseline")
     g.add_argument("--update", action="store_true",
@@ -183,7 +199,7 @@ def _add_bench(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="alter-sim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances, _add_gate,
-                _add_bench):
+    for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances,
+                _add_calibrate, _add_gate, _add_bench):
         add(sub)
     return parser

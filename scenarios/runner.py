@@ -32,7 +32,7 @@ from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, 
 from sim.output_dir import write_atomically
 
 F15_S = 15.0
-RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml")
+RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml", "scenarios/selection/*.yaml")
 """The source whose fingerprint a run records (``metrics.json`` ``code``): everything that can change its figures."""
 
 

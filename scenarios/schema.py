@@ -6,12 +6,13 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from alter.config import CostConfig, LabelConfig
 from scenarios.methods import METHODS as METHOD_TABLE
+from scenarios.selection_profile import load_profile
 from sim.faults.fault import FAULTS
 from sim.faults.schedule import sensor_of
 from sim.world.biome import BiomeError, load_biome
@@ -122,6 +123,18 @@ class Training(Strict):
 class Selection(Strict):
     """Model selection's cosine-distance thresholds (the paper's by default; ``alter-sim distances`` measures
     where a log's domains lie, ALTER-NOTES.md section 5.1), and two switches for ablations."""
+
+    profile: str | None = Field(None, min_length=1, max_length=4096)
+    """A selection profile (``scenarios/selection``, or a path) whose cd_new and cd_lidar apply where this
+    mapping does not set them."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_profile(cls, data: Any) -> Any:
+        if isinstance(data, dict) and isinstance(data.get("profile"), str):
+            profile = load_profile(data["profile"])
+            data = {"cd_new": profile.cd_new, "cd_lidar": profile.cd_lidar, **data}
+        return data
 
     cd_new: float = Field(0.45, gt=0, le=1)
     """Above this distance to every head, training copies the nearest into a new head."""

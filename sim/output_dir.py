@@ -92,13 +92,22 @@ def check_output_file(path: Path, overwrite: bool = False, flag: str = "--json")
         raise OutputError(f"{flag} {path}: exists and is not a file")
     if exists and not overwrite:
         raise OutputError(f"{flag} {path}: exists; pass --overwrite to replace it, or name a new file")
-    if exists and path.suffix.lower() == ".png" and not is_our_png(path):
-        raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no \"{PNG_SOFTWARE}\" tag in "
-                          f"it): refusing to replace it even with --overwrite")
-    if exists and path.suffix.lower() != ".png" and not is_our_json(path):
-        raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no \"{JSON_KEY}\": "
-                          f"\"alter-sim\" in it): refusing to replace it even with --overwrite")
+    if exists:
+        ours, sign = _ownership(path)
+        if not ours(path):
+            raise OutputError(f"{flag} {path}: exists and was not written by alter-sim (no {sign} in it): refusing "
+                              f"to replace it even with --overwrite")
     _check_writable(path, flag)
+
+
+def _ownership(path: Path) -> tuple:
+    """How to tell that this tool wrote the file ``path`` (by its kind), and the sign it looks for."""
+    kind = path.suffix.lower()
+    if kind == ".png":
+        return is_our_png, f'"{PNG_SOFTWARE}" tag'
+    if kind in (".yaml", ".yml"):
+        return is_our_yaml, f"'{YAML_HEADER}' first line"
+    return is_our_json, f'"{JSON_KEY}": "alter-sim"'
 
 
 def is_our_json(path: Path) -> bool:
@@ -125,6 +134,19 @@ def is_our_png(path: Path) -> bool:
     except OSError:
         return False
     return head.startswith(b"\x89PNG") and b"tEXtSoftware\x00alter-sim" in head
+
+
+YAML_HEADER = "# written by alter-sim"
+"""The first line of every YAML file this tool writes as a named output file."""
+
+
+def is_our_yaml(path: Path) -> bool:
+    """Whether ``path`` is a YAML file this tool wrote (its first line starts with YAML_HEADER)."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(YAML_HEADER)) == YAML_HEADER.encode()
+    except OSError:
+        return False
 
 
 def json_output(doc: dict) -> str:
@@ -228,3 +250,15 @@ def write_atomically(out: Path, write) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     publish(tmp, out)
+
+
+def write_file_atomically(out: Path, text: str) -> None:
+    """``text`` into a hidden sibling of the file ``out``, then renamed onto it: a reader never sees half."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.partial")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
