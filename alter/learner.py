@@ -16,12 +16,13 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import torch
 
 from alter.frames import LIDAR, CameraImage, Prediction
-from alter.model.buffers import BufferBuilder, BufferConfig
+from alter.model.buffers import Buffer, BufferBuilder, BufferConfig
 from alter.model.decoder import DEFAULT_WIDTHS, UNetDecoder
 from alter.model.device import autocast
 from alter.model.encoded import EncodedFrame
@@ -41,10 +42,19 @@ class LearnerConfig:
     publish_latency_s: float = 10.0
     """A head trained on a buffer serves only this long (simulated s) after the buffer was ready."""
     inference_frames: int = 10
+    """Inference compares the embeddings of the last this many frames with each head's bank (the paper's)."""
+    inference_window_s: float | None = field(default=None, repr=False)
+    """When set, the frames of the last this many simulated seconds instead (the newest always): the paper's
+    10 frames were about 1 s of its video-rate camera but are 7 s of a 1.4 Hz one. (Out of the repr that keys
+    cached heads: pretraining infers nothing.)"""
     camera_guard: bool = True
     """The newest frame alone must also lie within CD_LiDAR of the serving head, so a failed camera falls back
     to LiDAR at once rather than when it fills half of the 10-frame window (ours; False: the paper's rule)."""
     usable_window_s: float = 20.0
+    straddle: Literal["mixed", "new", "neither"] = "mixed"
+    """Which frames choose the head a buffer trains: its validation frames with the previous buffer's (the
+    paper's "mixed": across an environment change, usually the old head), its own only ("new"), or, when
+    those two sets lie more than CD_new apart (a buffer straddling a change), no head at all ("neither")."""
     adapt: bool = True
     model_selection: bool = True
     lidar_fallback: bool = True
@@ -144,9 +154,12 @@ class AlterLearner:
             self.ensemble.add(decoder, h.bank.clone(), usable=h.usable, publish=True)
         self.buffers = BufferBuilder(config.buffers, np.random.default_rng([config.seed, 11]))
         self.recent: deque[EncodedFrame] = deque()
-        self.window: deque[torch.Tensor] = deque(maxlen=config.inference_frames)
+        self.window: deque[tuple[float, torch.Tensor]] = deque(
+            maxlen=config.inference_frames if config.inference_window_s is None else None)
         self.pending: list[tuple[float, Head, Future[Published]]] = []
         self.cycles: list[CycleRecord] = []
+        self.straddled: list[float] = []
+        """When (simulated s) a buffer was left untrained as straddling two environments (``straddle``)."""
 
     @property
     def publication_delay_s(self) -> float:
@@ -171,7 +184,10 @@ class AlterLearner:
         if buffer is None or not buffer.train:
             return None
         self.wait()  # the previous cycle's head may be trained again or copied now
-        val = torch.stack([f.embedding for f in buffer.selection_val]).cpu()
+        val = self._selection_frames(buffer)
+        if val is None:
+            self.straddled.append(now)
+            return None
         distances = self.ensemble.distances(val)
         head, new = self._head_for(val, now)
         head.remember(torch.stack([f.embedding for f in buffer.train]), self.config.ensemble.bank_size)
@@ -186,6 +202,18 @@ class AlterLearner:
         self.pending.append((record.publish_at, head, result))
         self.cycles.append(record)
         return record
+
+    def _selection_frames(self, buffer: Buffer) -> torch.Tensor | None:
+        """The embeddings that choose the buffer's head, by ``straddle``; None: the buffer trains nothing."""
+        own = torch.stack([f.embedding for f in buffer.val]).cpu()
+        if self.config.straddle == "mixed":
+            return torch.stack([f.embedding for f in buffer.selection_val]).cpu()
+        previous = buffer.selection_val[len(buffer.val):]
+        if self.config.straddle == "neither" and previous:
+            apart = cosine_distance(own, torch.stack([f.embedding for f in previous]).cpu())
+            if apart > self.config.ensemble.cd_new:
+                return None
+        return own
 
     def _train(self, head: Head, frames: list[EncodedFrame], recent: list[EncodedFrame],
                record: CycleRecord) -> Published:
@@ -228,16 +256,23 @@ class AlterLearner:
 
     def _select(self, frame: EncodedFrame, now: float) -> Head | None:
         self._publish_due(now)
-        self.window.append(frame.embedding.cpu())
+        self._remember(frame)
         if not self.config.model_selection:
             head = self.ensemble.heads[0] if self.ensemble.heads else None
             return head if head is not None and head.published is not None else None
-        head = self.ensemble.for_inference(torch.stack(list(self.window)), now, self.config.lidar_fallback)
+        head = self.ensemble.for_inference(torch.stack([e for _, e in self.window]), now, self.config.lidar_fallback)
         if head is not None and self.config.camera_guard and self.config.lidar_fallback:
             newest = cosine_distance(frame.embedding.cpu()[None], head.published.bank)
             if newest >= self.ensemble.config.cd_lidar:
                 return None
         return head
+
+    def _remember(self, frame: EncodedFrame) -> None:
+        """Add the frame to the inference window, dropping those older than the window's duration."""
+        self.window.append((frame.t, frame.embedding.cpu()))
+        span = self.config.inference_window_s
+        while span is not None and self.window[0][0] <= frame.t - span:
+            self.window.popleft()
 
     @torch.no_grad()
     def predict(self, image: CameraImage, now: float, lidar_view: Callable[[], np.ndarray]) -> Prediction:

@@ -41,7 +41,9 @@ def learner_config(sc: Scenario) -> LearnerConfig:
     return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
                                            precision=t.precision, batch_frames=t.batch_frames),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
-                         model_selection=sel.model_selection, lidar_fallback=sel.lidar_fallback, seed=sc.seed)
+                         inference_window_s=sel.inference_window_s, straddle=sel.straddle,
+                         model_selection=sel.model_selection,
+                         lidar_fallback=sel.lidar_fallback, seed=sc.seed)
 
 
 def pretrain_config(sc: Scenario) -> LearnerConfig:
@@ -219,6 +221,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
     for m in ALTER_FAMILY:
         if m in learners:
             metrics["methods"][m]["heads_created"] = learners[m].ensemble.next_id
+            metrics["methods"][m]["straddled_buffers_s"] = [round(t, 1) for t in learners[m].straddled]
             metrics["methods"][m]["cycles"] = [{"t": round(c.t_ready, 1), "head": c.head_id, "new": c.new_head,
                                                 "distances": [round(d, 3) for d in c.distances],
                                                 "usable_loss": round(c.usable_loss, 3)} for c in learners[m].cycles]

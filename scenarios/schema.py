@@ -140,6 +140,12 @@ class Selection(Strict):
     """Above this distance to every head, training copies the nearest into a new head."""
     cd_lidar: float = Field(0.75, gt=0, le=1)
     """Above this distance to the nearest usable head, inference falls back to the LiDAR-only view."""
+    inference_window_s: float | None = Field(None, gt=0, le=60)
+    """Inference compares the frames of the last this many seconds with the heads' banks (None: the last 10
+    frames, the paper's window, which is 7 s at 1.4 Hz)."""
+    straddle: Literal["mixed", "new", "neither"] = "mixed"
+    """What chooses the head a buffer trains: its validation frames with the previous buffer's (the paper's),
+    its own only, or neither head trains when the two lie more than cd_new apart (alter/learner.py)."""
     model_selection: bool = True
     """False: ALTER trains and serves one head (what ``alter_no_ms`` runs), for every ALTER method."""
     lidar_fallback: bool = True

@@ -1,4 +1,4 @@
-"""The learner's contract on edge cases: empty labels (a LiDAR dropout) teach nothing, and with no head at
+"""The learner's contract on edge cases: empty labels (a LiDAR dropout) teach nothing, with no head at
 all inference serves the LiDAR view."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import torch
 from alter.frames import LIDAR, CameraImage
 from alter.learner import AlterLearner, LearnerConfig, _training_worker, training_threads
 from alter.model.encoder import FrozenEncoder
+from alter.model.ensemble import EnsembleConfig
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 
@@ -106,3 +107,47 @@ def test_the_training_thread_keeps_its_thread_count_whatever_the_caller_sets():
         assert worker.submit(torch.get_num_threads).result() == want == 2
     finally:
         torch.set_num_threads(before)
+
+
+def test_inference_window_holds_frames_by_count_or_by_duration():
+    """The paper's window is the last 10 frames; as a duration it holds the frames of the last span seconds,
+    the newest always (at 1.4 Hz, 1 s is one or two frames, 10 frames are 7 s)."""
+    cache = FrameCache(FrozenEncoder(), ModelInput(256, 192))
+    by_count = AlterLearner(cache)
+    by_time = AlterLearner(cache, LearnerConfig(inference_window_s=1.0))
+    one_frame = AlterLearner(cache, LearnerConfig(inference_window_s=0.1))
+    view = np.zeros((96, 256), np.float32)
+    for k in range(14):
+        t = k / 1.4
+        for learner in (by_count, by_time, one_frame):
+            learner.predict(_image(t), t, lambda: view)
+    assert len(by_count.window) == 10 and by_count.window[0][0] == 4 / 1.4
+    assert [t for t, _ in by_time.window] == [12 / 1.4, 13 / 1.4]
+    assert [t for t, _ in one_frame.window] == [13 / 1.4]
+
+
+def test_a_buffer_straddling_two_scenes_trains_by_the_straddle_rule():
+    """Buffers of noise, then of smooth gradients: by its own frames the second buffer is far from the first
+    head and makes a new one ("new"); when its frames and the previous buffer's lie apart, "neither" trains
+    nothing on it; the third buffer, all gradients, trains again under either rule."""
+
+    def gradient(t: float) -> CameraImage:
+        im = _image(t)
+        ramp = np.linspace(0, 255, 256, dtype=np.float32)[None, :, None] * np.array([0.3, 0.8, 0.5], np.float32)
+        return CameraImage(t, np.broadcast_to(ramp, im.image.shape).astype(np.uint8), im.K, im.pose_camera_in_world)
+
+    label = np.full((96, 256), 2.0, np.float32)
+    cache = FrameCache(FrozenEncoder(), ModelInput(256, 192))
+    out = {}
+    for rule in ("new", "neither"):
+        cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=1), straddle=rule,
+                            ensemble=EnsembleConfig(cd_new=0.05), background_training=False)
+        learner = AlterLearner(cache, cfg)
+        for k in range(42):
+            t = k * 0.7
+            learner.add_label(_image(t) if k < 14 else gradient(t), label, t + 5)
+        out[rule] = learner
+    new, neither = out["new"], out["neither"]
+    assert [c.new_head for c in new.cycles] == [True, True, False] and new.ensemble.next_id == 2
+    assert len(neither.cycles) == 2 and len(neither.straddled) == 1 and neither.straddled[0] > new.cycles[0].t_ready
+    assert neither.cycles[1].new_head and neither.cycles[1].t_ready > neither.straddled[0]
