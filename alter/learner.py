@@ -206,7 +206,7 @@ class AlterLearner:
     def _selection_frames(self, buffer: Buffer) -> torch.Tensor | None:
         """The embeddings that choose the buffer's head, by ``straddle``; None: the buffer trains nothing."""
         own = torch.stack([f.embedding for f in buffer.val]).cpu()
-        if self.config.straddle == "mixed":
+        if self.config.straddle == "mixed" or not self.config.model_selection:  # one head trains on every buffer
             return torch.stack([f.embedding for f in buffer.selection_val]).cpu()
         previous = buffer.selection_val[len(buffer.val):]
         if self.config.straddle == "neither" and previous:

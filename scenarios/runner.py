@@ -81,6 +81,8 @@ class RunScoring:
         self.scorer = Scorer(list(sc.methods))
         self.timeline = Timeline()
         self.entry: dict[int, float] = {}
+        self.light_changes = [e.at_s for e in sc.light_events()]
+        """A light or weather change starts an F15 window as entering a segment does."""
         self.pending: dict[float, tuple] = {}
         self.label_methods = [m for m in sc.methods if METHODS[m].reference]
         """The references of this run: its near-to-far labels, scored when they become ready."""
@@ -101,7 +103,7 @@ class RunScoring:
     def on_frame(self, f: FrameRecord) -> None:
         t = f.image.t
         self.entry.setdefault(f.segment, t)
-        in_f15 = t - self.entry[f.segment] < F15_S
+        in_f15 = t - self.entry[f.segment] < F15_S or any(0 <= t - s < F15_S for s in self.light_changes)
         tl = self.timeline
         tl.t.append(t)
         tl.segment.append(f.segment)
