@@ -31,7 +31,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: setup
-	$(BIN)/alter-sim run smoke --out out/demo --overwrite
+	$(BIN)/alter-sim run demo --out out/demo --overwrite
 	@echo "demo: the report is out/demo/report.md (plots and sample frames beside it)"
 
 test: setup

@@ -89,9 +89,11 @@ def _tick(done: list[int], progress: Callable[[str, int, int], None], name: str,
     progress(name, done[0], total)
 
 
-def profile_text(name: str, cal: Calibration, logs: dict[str, list[str]], encoder: str) -> str:
+def profile_text(name: str, cal: Calibration, logs: dict[str, list[str]], encoder: str,
+                 input_size: tuple[int, int]) -> str:
     """The selection profile file: the thresholds, how they were chosen and what they were read from."""
     doc = {"name": name, "cd_new": cal.cd_new, "cd_lidar": cal.cd_lidar, "encoder": encoder,
+           "input": list(input_size),
            "rule": "alter/selection_calibration.py (CD_new halfway across the within/between gap, CD_LiDAR halfway "
                    "between a first drive through a new environment and the nearest degenerate view)",
            "measured": _plain(cal.as_dict()), "logs": logs}

@@ -147,7 +147,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         except (LogError, CalibrationError) as exc:
             raise ValueError(str(exc)) from None
     encoder = f"EfficientNet-Lite0 (ImageNet, frozen), {args.width}x{args.height} input, top half"
-    write_file_atomically(out, profile_text(args.name or out.stem, cal, logs, encoder))
+    write_file_atomically(out, profile_text(args.name or out.stem, cal, logs, encoder, (args.width, args.height)))
     print(summary(cal))
     print(f"calibrate: wrote {out} (a scenario names it as selection: {{profile: {out}}})")
     return 0
@@ -180,16 +180,25 @@ def _tables(args: argparse.Namespace) -> int:
                          f"holds ~1-1.5 GB)")
     out = Path(args.out)
     check_output_dir(out, args.overwrite, resume=args.resume)
+    earlier = Path(args.compare) if args.compare is not None else None
+    if earlier is not None and not earlier.is_file():
+        raise ValueError(f"--compare {earlier}: no such tables.json")
     from scenarios.tables import run_tables
 
     if args.overwrite or not out.exists() or not any(out.iterdir()):
         fresh_dir(out)
     try:
         path = run_tables(args.seeds, args.workers, out)
+        if earlier is not None:
+            from scenarios.table_compare import compare_md
+
+            (out / "compare.md").write_text(compare_md(earlier, out / "tables.json"))
     finally:
         mark(out)  # the marker lists every run so far: --resume and --overwrite may use the directory again
     print(path.read_text())
-    print(f"tables: wrote {path}")
+    if earlier is not None:
+        print((out / "compare.md").read_text().splitlines()[0])
+    print(f"tables: wrote {path}" + (f" and {out / 'compare.md'}" if earlier is not None else ""))
     return 0
 
 

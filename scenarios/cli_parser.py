@@ -108,6 +108,8 @@ def _add_tables(sub) -> None:
     tb.add_argument("--workers", type=_number(int, 1, 64), default=1, help="local processes")
     _outputs(tb, "out/tables", "output directory (its runs/ are kept: see --resume)")
     tb.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
+    tb.add_argument("--compare", default=None, metavar="TABLES_JSON",
+                    help="also compare every cell with an earlier sweep's tables.json (compare.md in --out)")
     tb.set_defaults(handler="tables")
 
 

@@ -14,8 +14,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from scenarios.methods import COLOURS, LABELS, METHODS, online  # noqa: E402
+from scenarios.metrics import classes  # noqa: E402
 from scenarios.palette import TRAV_RGB  # noqa: E402
 from scenarios.schema import Scenario  # noqa: E402
+from sim.world.classes import Traversability  # noqa: E402
 
 FAULT_COLOURS = {"camera_dropout": "k", "mud": "saddlebrown", "frozen_frame": "slategrey", "glare": "gold",
                  "lidar_dropout": "purple", "dead_rings": "purple", "dust": "tan", "odometry_drift": "teal",
@@ -185,10 +187,26 @@ def _plot_sources(path: Path, sc: Scenario, tl) -> None:
     plt.close(fig)
 
 
-def _cost_rgb(cost: np.ndarray) -> np.ndarray:
-    rgb = plt.get_cmap("RdYlGn_r")(np.nan_to_num(cost) / 10.0)[..., :3]
-    rgb[~np.isfinite(cost)] = 1.0
+NOT_SCORED_RGB = np.array([150, 150, 150], np.uint8)
+"""Sky, the vehicle and whatever the metrics never score: grey in every panel of the sample sheet."""
+
+
+def class_rgb(cost: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """A cost map as the metrics read it: the truth's colours for low / medium / high, white where there is no
+    prediction, grey where the truth is never scored (so the sky is not drawn as low cost)."""
+    rgb = np.where((classes(cost) < 3)[..., None], TRAV_RGB[np.minimum(classes(cost), 2)], 255).astype(np.uint8)
+    rgb[truth[: cost.shape[0]] == Traversability.IGNORE] = NOT_SCORED_RGB
     return rgb
+
+
+def _panel_title(col: str, sample: dict) -> str:
+    """A method's name, the model that served the frame (head N or LiDAR) and the frame's mIoU-H."""
+    title = LABELS[col]
+    source = sample.get("sources", {}).get(col)
+    if source is not None and METHODS[col].alter_family:
+        title += f": {source.replace('lidar', 'LiDAR')}"
+    miou = sample.get("miou", {}).get(col)
+    return title + (f" ({miou:.2f})" if miou is not None else "")
 
 
 def _plot_samples(path: Path, sc: Scenario, samples: list[dict]) -> None:
@@ -204,13 +222,15 @@ def _plot_samples(path: Path, sc: Scenario, samples: list[dict]) -> None:
                 ax.set_title(f"t = {s['t']:.1f} s", fontsize=8)
             elif col == "truth":
                 cls = s["truth"]
-                ax.imshow(np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8))
+                rgb = np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8)
+                rgb[cls == Traversability.IGNORE] = NOT_SCORED_RGB
+                ax.imshow(rgb)
                 ax.set_title("truth", fontsize=8)
             elif col in s["costs"]:
-                ax.imshow(_cost_rgb(s["costs"][col]))
-                ax.set_title(LABELS[col], fontsize=8)
-    fig.suptitle("image | truth (green low, yellow medium, red high) | predictions (cost 0 green .. 10 red, "
-                 "white none)", fontsize=9)
+                ax.imshow(class_rgb(s["costs"][col], s["truth"]))
+                ax.set_title(_panel_title(col, s), fontsize=8)
+    fig.suptitle("image | truth | predictions, as the metrics class them: green low (cost < 2.5), yellow medium, "
+                 "red high (>= 7.5), white none, grey never scored (sky, vehicle); (frame mIoU-H)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

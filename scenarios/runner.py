@@ -124,7 +124,9 @@ class RunScoring:
         if keep:
             self.sample_times.pop(0)
             self.samples.append({"t": t, "image": f.image.image[:rows], "truth": f.truth.traversability[:rows],
-                                 "costs": {m: p.cost for m, p in f.predictions.items()}})
+                                 "costs": {m: p.cost for m, p in f.predictions.items()},
+                                 "sources": {m: p.source for m, p in f.predictions.items()},
+                                 "miou": {m: tl.miou[m][-1] for m in f.predictions}})
         if self.label_methods:
             self.pending[t] = (f.truth, in_f15)
 

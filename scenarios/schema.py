@@ -231,6 +231,7 @@ class Scenario(Strict):
             if e.at_s > self.seconds + 1e-9:
                 raise ValueError(f"light[{i}]: starts at {e.at_s} s, after the run's {self.seconds:.1f} s")
         LightSchedule(load_biome(self.route[0].biome).sky, self.light_events())  # every event's sky is valid
+        self._profile_fits_the_camera()
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")
         if len(set(self.pretrained)) != len(self.pretrained):
@@ -238,6 +239,18 @@ class Scenario(Strict):
         if set(self.name) == {"."}:
             raise ValueError(f"name: {self.name!r} is not a name (it names a directory)")
         return self
+
+    def _profile_fits_the_camera(self) -> None:
+        """A calibrated profile holds for the model input it was measured at (distances move with it)."""
+        if self.selection.profile is None:
+            return
+        profile = load_profile(self.selection.profile)
+        size = [self.camera.width, self.camera.height]
+        if profile.input is not None and profile.input != size:
+            raise ValueError(f"selection.profile: {profile.name} was calibrated at a {profile.input[0]}x"
+                             f"{profile.input[1]} model input, the camera is {size[0]}x{size[1]}: name a profile "
+                             f"calibrated at this size (alter-sim calibrate --width --height) or set cd_new and "
+                             f"cd_lidar")
 
     @property
     def world_seed(self) -> int:

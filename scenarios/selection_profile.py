@@ -22,6 +22,8 @@ class SelectionProfile(BaseModel):
     cd_new: float = Field(gt=0, le=1)
     cd_lidar: float = Field(gt=0, le=1)
     encoder: str = Field("", max_length=1000)
+    input: list[int] | None = Field(None, min_length=2, max_length=2)
+    """The model input (width, height, pixels) the distances were measured at; None: not stated."""
     rule: str = Field("", max_length=10_000)
     measured: dict[str, Any] = {}
     logs: dict[str, list[str]] = {}

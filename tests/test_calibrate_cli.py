@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from scenarios.cli import main
-from scenarios.schema import load_scenario
+from scenarios.schema import ScenarioError, load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -33,10 +33,14 @@ def test_calibrate_writes_a_profile_scenarios_can_name(logs, tmp_path, capsys):
     assert m["within_max"] < profile["cd_new"] < m["between_min"]
     assert set(profile["logs"]) == {"forest", "hill"} and len(profile["logs"]["hill"]) == 2
     scenario = tmp_path / "s.yaml"
-    scenario.write_text(f"name: s\nroute: [{{biome: forest, length_m: 200}}]\nevaluation: [{{start_s: 0, end_s: 5}}]\n"
-                        f"selection: {{profile: {out}}}\n")
+    text = (f"name: s\nroute: [{{biome: forest, length_m: 200}}]\nevaluation: [{{start_s: 0, end_s: 5}}]\n"
+            f"selection: {{profile: {out}}}\n")
+    scenario.write_text(text + "camera: {width: 128, height: 128}\n")
     sel = load_scenario(scenario).selection
-    assert (sel.cd_new, sel.cd_lidar) == (profile["cd_new"], profile["cd_lidar"])
+    assert (sel.cd_new, sel.cd_lidar) == (profile["cd_new"], profile["cd_lidar"]) and profile["input"] == [128, 128]
+    scenario.write_text(text + "camera: {width: 256, height: 192}\n")
+    with pytest.raises(ScenarioError, match="calibrated at a 128x128 model input"):
+        load_scenario(scenario)
     assert main(argv) == 2 and "--overwrite" in capsys.readouterr().err  # never replaced unasked
     assert main([*argv, "--overwrite"]) == 0
 

@@ -3,6 +3,7 @@ name: lite0-sim
 cd_new: 0.162
 cd_lidar: 0.325
 encoder: EfficientNet-Lite0 (ImageNet, frozen), 512x384 input, top half
+input: [512, 384]
 rule: alter/selection_calibration.py (CD_new halfway across the within/between gap, CD_LiDAR halfway between a first
   drive through a new environment and the nearest degenerate view)
 measured:

@@ -1,0 +1,18 @@
+name: demo
+description: >-
+  make demo: from a head pretrained on another stretch of forest, drive forest into hill. ALTER sees the hill
+  lie far from its forest head, makes a hill head and trains it on the drive, and ends above the LiDAR-only
+  view and the model that never adapts; small images, a few minutes on 2 cores. samples.png shows each
+  prediction beside the truth with the model that served it.
+seed: 0
+route:
+  - {biome: forest, sequence: 1, length_m: 160}
+  - {biome: hill, sequence: 1, length_m: 800}
+speed_mps: 8
+duration_s: 115
+camera: {width: 256, height: 192, hz: 1.4}
+evaluation:
+  - {start_s: 5, end_s: 115}
+pretrained: [ci_pretrain_forest]
+selection: {profile: lite0-sim-256}
+methods: [alter, alter_no_adapt, lidar_only, ssl_labels]
