@@ -18,6 +18,9 @@ def gate_command(args: argparse.Namespace) -> int:
     from scenarios import gate_inject, gate_noise
 
     condition = gate_noise.Condition("as asked", args.sensor_seed, args.threads, args.precision, args.cpu)
+    if args.add_machine is not None and (args.update or args.inject or condition != gate_noise.Condition("as asked")):
+        raise ValueError("--add-machine runs the nominal gate on this machine: drop --update, --inject and the "
+                         "nuisance flags")
     if args.update and condition != gate_noise.Condition("as asked"):
         raise ValueError("--update records the nominal run (and measures the nuisances itself): drop --sensor-seed, "
                          "--threads, --precision and --cpu")
@@ -38,6 +41,14 @@ def _gate_check(args: argparse.Namespace, condition) -> int:
             else gate_noise.measure(condition, out, progress=not args.quiet)["runs"])
     if args.update:
         return _gate_update(runs, out, args.quiet)
+    if args.add_machine is not None:
+        baseline = gate_noise.fold_in(gate.load_baseline(), runs, args.add_machine)
+        gate.write_baseline(baseline)
+        widest = sorted(((s, n, k) for n, f in baseline.spread.items() for k, s in f.items() if s), reverse=True)[:5]
+        print("gate: widest spreads: " + "; ".join(f"{n}: {k} {s:.3f}" for s, n, k in widest))
+        print(f"gate: wrote {gate.BASELINE} ('{args.add_machine}' folded in as a nuisance, {len(baseline.nuisances)} "
+              f"in all); commit it")
+        return 0
     baseline = gate.load_baseline()
     checks = gate.orderings(runs, baseline)
     for what, (ok, numbers) in checks.items():

@@ -7,6 +7,10 @@ import argparse
 import math
 from typing import NoReturn
 
+from sim.world.biome import bundled_biomes
+
+BIOMES = ", ".join(bundled_biomes())
+
 
 class _Parser(argparse.ArgumentParser):
     """argparse, with its usage errors on one line (the option and the problem) and exit 2."""
@@ -67,7 +71,7 @@ def _outputs(p: argparse.ArgumentParser, default: str | None, what: str, require
 def _add_preview(sub) -> None:
     p = sub.add_parser("preview", help="drive a biome and write a contact sheet PNG")
     p.add_argument("--biome", action="append", required=True,
-                   help="bundled biome name (forest, hill) or a biome YAML path; repeat for several")
+                   help=f"bundled biome name ({BIOMES}) or a biome YAML path; repeat for several")
     p.add_argument("--seconds", type=PREVIEW_SECONDS, default=20.0,
                    help="simulated seconds to drive (at most 600; the world must fit its limits)")
     _outputs(p, "out/preview", "output directory")
@@ -115,7 +119,7 @@ def _add_tables(sub) -> None:
 
 def _add_record(sub) -> None:
     rec = sub.add_parser("record", help="record a drive (images, scans, poses, truth) as a sensor log")
-    rec.add_argument("--biome", required=True, help="bundled biome name (forest, hill) or a biome YAML path")
+    rec.add_argument("--biome", required=True, help=f"bundled biome name ({BIOMES}) or a biome YAML path")
     rec.add_argument("--seconds", type=_number(float, 0.5, 3600), default=30.0,
                      help="simulated seconds to drive")
     _outputs(rec, None, "log directory (docs/log-format.md)", required=True)
@@ -167,6 +171,9 @@ def _add_gate(sub) -> None:
     g.add_argument("--update", action="store_true",
                    help="rewrite scenarios/ci_baseline.json: the figures and their spread under the nuisances "
                         "(sensor seeds, threads, precision, CPU kind); about six gate runs")
+    g.add_argument("--add-machine", metavar="NAME", default=None,
+                   help="run the gate here and fold it into scenarios/ci_baseline.json as one more nuisance named "
+                        "NAME (another CPU kind, measured): the figures stay, the spreads widen to cover it")
     g.add_argument("--inject", action="append", metavar="NAME",
                    help="run the gate with a deliberate regression (repeatable; 'all': every one) and report "
                         "what caught it; exits 1 if one was not caught")

@@ -6,6 +6,7 @@ and measure how far every figure moves from the nominal run: its spread, stored 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import json
 import os
@@ -130,6 +131,23 @@ def record(runs: dict[str, dict], out: Path, log: Callable[[str], None] = print,
                      "date": datetime.date.today().isoformat(), "not_measured": skipped})
     baseline.holds = {what: ok for what, (ok, _) in orderings(runs, baseline).items()}
     return baseline
+
+
+def fold_in(baseline: Baseline, runs: dict[str, dict], name: str) -> Baseline:
+    """The baseline with the nominal gate ``runs`` of another machine as one more nuisance (replacing one of
+    the same name): its figures stay, each spread widens to cover that machine. The real other CPU kind
+    moves figures further than its approximation does (the AMD kind against an Intel baseline)."""
+    import torch
+
+    from alter.model.device import arithmetic
+
+    entry = {"name": name, "condition": {"machine": cpu_name()}, "arithmetic": arithmetic("auto", torch.device("cpu")),
+             "figures": {n: figures(m) for n, m in runs.items()}, "orderings": all_differences(runs)}
+    measured = [n for n in baseline.nuisances if n["name"] != name] + [entry]
+    return dataclasses.replace(
+        baseline, nuisances=measured,
+        spread={n: spread(f, [m["figures"][n] for m in measured]) for n, f in baseline.figures.items()},
+        ordering_spread=spread(baseline.orderings, [m["orderings"] for m in measured]))
 
 
 def _child(argv: list[str]) -> int:

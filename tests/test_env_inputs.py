@@ -100,7 +100,8 @@ def test_bad_faults_are_named(env, fault, match):
                                                                 r"Glare overlap \(1\.0-2\.0 s, 1\.0-3\.0 s\)$"),
     ({"faults": [MUD] * 300}, r"^reset options: faults: at most 256 faults, got 300$"),
     ({"biome": "moon"}, r"^reset options: biome: biome 'moon': neither a bundled biome"),
-    ({"biome": None}, r"^reset options: biome: must be a biome name \(forest, hill\) or a YAML file path, "
+    ({"biome": None}, r"^reset options: biome: must be a biome name \(desert, forest, hill, snow, wetland\) or "
+                      r"a YAML file path, "
                       r"got NoneType None$"),
     ({"biome": "forest", "route": []}, r"^reset options: give 'biome' or 'route', not both$"),
 ])
@@ -178,9 +179,11 @@ def test_a_failed_reset_leaves_the_episode_untouched(env):
     ({"world_seed": -1}, r"^world_seed: must be an integer in \[0, 4294967295\], got int -1$", ValueError),
     ({"world_seed": 2**32}, r"^world_seed: .*got int 4294967296$", ValueError),
     ({"world_seed": 1.5}, r"^world_seed: .*got float 1\.5$", ValueError),
-    ({"biome": "moon"}, r"^biome: biome 'moon': neither a bundled biome \(forest, hill\) nor a file; a relative",
+    ({"biome": "moon"}, r"^biome: biome 'moon': neither a bundled biome \(desert, forest, hill, snow, wetland\) "
+                        r"nor a file; a relative",
      ValueError),
-    ({"biome": 3}, r"^biome: must be a biome name \(forest, hill\) or a YAML file path, got int 3$", ValueError),
+    ({"biome": 3}, r"^biome: must be a biome name \(desert, forest, hill, snow, wetland\) or a YAML file path, "
+                     r"got int 3$", ValueError),
     ({"camera": "yes"}, r"^camera: must be True or False, got str 'yes'$", ValueError),
     ({"render_mode": "human"}, r"^render_mode: must be one of \['rgb_array'\] or None, got 'human'$", ValueError),
 ])
