@@ -61,9 +61,10 @@ def _within(logs: list[torch.Tensor], size: int, step: int, exclude: int) -> lis
     out = []
     for i, log in enumerate(logs):
         others = [x for j, x in enumerate(logs) if j != i]
+        others_bank = torch.cat(others) if others else None
         for s, e in windows(log, size, step):
-            if others:
-                bank = torch.cat(others)
+            if others_bank is not None:
+                bank = others_bank
             else:
                 keep = torch.ones(len(log), dtype=torch.bool)
                 keep[max(s - exclude, 0):e + exclude] = False

@@ -44,8 +44,7 @@ def _gate_check(args: argparse.Namespace, condition) -> int:
     if args.add_machine is not None:
         baseline = gate_noise.fold_in(gate.load_baseline(), runs, args.add_machine)
         gate.write_baseline(baseline)
-        widest = sorted(((s, n, k) for n, f in baseline.spread.items() for k, s in f.items() if s), reverse=True)[:5]
-        print("gate: widest spreads: " + "; ".join(f"{n}: {k} {s:.3f}" for s, n, k in widest))
+        _print_widest(baseline)
         print(f"gate: wrote {gate.BASELINE} ('{args.add_machine}' folded in as a nuisance, {len(baseline.nuisances)} "
               f"in all); commit it")
         return 0
@@ -75,13 +74,18 @@ def _gate_update(runs: dict, out: Path, quiet: bool) -> int:
     gate.write_baseline(baseline)
     for what, (ok, numbers) in gate.orderings(runs, baseline).items():
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
-    widest = sorted(((s, n, k) for n, f in baseline.spread.items() for k, s in f.items() if s), reverse=True)[:5]
-    print("gate: widest spreads: " + "; ".join(f"{n}: {k} {s:.3f}" for s, n, k in widest))
+    _print_widest(baseline)
     changes = gate.diff_lines(old, baseline.figures)
     print("\n".join(changes) if changes else "gate: the figures are unchanged")
     print(f"gate: wrote {gate.BASELINE} ({len(changes)} figure(s) changed, spreads from "
           f"{len(baseline.nuisances)} nuisance run(s)); commit it with the change")
     return 0
+
+
+def _print_widest(baseline) -> None:
+    """The five widest spreads of a baseline, the figures the gate is least sensitive to."""
+    widest = sorted(((s, n, k) for n, f in baseline.spread.items() for k, s in f.items() if s), reverse=True)[:5]
+    print("gate: widest spreads: " + "; ".join(f"{n}: {k} {s:.3f}" for s, n, k in widest))
 
 
 def _recorded_figures(path: Path) -> dict:

@@ -191,11 +191,11 @@ NOT_SCORED_RGB = np.array([150, 150, 150], np.uint8)
 """Sky, the vehicle and whatever the metrics never score: grey in every panel of the sample sheet."""
 
 
-def class_rgb(cost: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """A cost map as the metrics read it: the truth's colours for low / medium / high, white where there is no
-    prediction, grey where the truth is never scored (so the sky is not drawn as low cost)."""
-    rgb = np.where((classes(cost) < 3)[..., None], TRAV_RGB[np.minimum(classes(cost), 2)], 255).astype(np.uint8)
-    rgb[truth[: cost.shape[0]] == Traversability.IGNORE] = NOT_SCORED_RGB
+def class_rgb(cls: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Classes (0 low, 1 medium, 2 high, others none) in the truth's colours, white where there are none and
+    grey where the truth is never scored (so the sky is not drawn as low cost)."""
+    rgb = np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8)
+    rgb[truth[: cls.shape[0]] == Traversability.IGNORE] = NOT_SCORED_RGB
     return rgb
 
 
@@ -221,13 +221,10 @@ def _plot_samples(path: Path, sc: Scenario, samples: list[dict]) -> None:
                 ax.imshow(s["image"])
                 ax.set_title(f"t = {s['t']:.1f} s", fontsize=8)
             elif col == "truth":
-                cls = s["truth"]
-                rgb = np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8)
-                rgb[cls == Traversability.IGNORE] = NOT_SCORED_RGB
-                ax.imshow(rgb)
+                ax.imshow(class_rgb(s["truth"], s["truth"]))
                 ax.set_title("truth", fontsize=8)
             elif col in s["costs"]:
-                ax.imshow(class_rgb(s["costs"][col], s["truth"]))
+                ax.imshow(class_rgb(classes(s["costs"][col]), s["truth"]))  # as the metrics class it
                 ax.set_title(_panel_title(col, s), fontsize=8)
     fig.suptitle("image | truth | predictions, as the metrics class them: green low (cost < 2.5), yellow medium, "
                  "red high (>= 7.5), white none, grey never scored (sky, vehicle); (frame mIoU-H)", fontsize=9)

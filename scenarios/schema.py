@@ -22,7 +22,7 @@ from sim.world.limits import MAX_ROUTE_M, WorldSizeError
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain_spec import TerrainSpec
 from sim.world.world_size import check_world_size
-from sim.yaml_file import YamlFileError, first_problem, read_budget, read_yaml
+from sim.yaml_file import YamlFileError, first_problem, read_budget, read_mapping
 
 METHODS = tuple(METHOD_TABLE)
 CATALOG = Path(__file__).parent / "catalog"
@@ -326,11 +326,9 @@ def _load(path: Path, seed: int | None = None, overrides: dict | None = None) ->
         shown = str(path) if len(str(path)) <= 160 else str(path)[:160] + "..."
         raise ScenarioError(f"{shown}: no such scenario file (catalog: {names})")
     try:
-        raw = read_yaml(path, "scenario")
+        raw = read_mapping(path, "scenario", "scenario")
     except YamlFileError as exc:
         raise ScenarioError(str(exc)) from None
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{path}: expected a mapping of scenario fields, got {type(raw).__name__}")
     if seed is not None:
         raw["seed"] = seed
     return validate_scenario(merged(raw, overrides or {}), str(path))

@@ -3,12 +3,13 @@ lite0-sim}``), bundled in ``scenarios/selection`` or at a path; ``alter-sim cali
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from sim.yaml_file import YamlFileError, first_problem, read_yaml
+from sim.yaml_file import bundled_or_file, first_problem, read_mapping
 
 PROFILE_DIR = Path(__file__).parent / "selection"
 
@@ -35,18 +36,15 @@ def bundled_profiles() -> list[str]:
 
 def load_profile(name_or_path: str) -> SelectionProfile:
     """A bundled profile by name (``paper``) or a profile YAML path; ValueError naming the file otherwise."""
-    path = PROFILE_DIR / f"{name_or_path}.yaml"
-    if not path.is_file():
-        path = Path(name_or_path)
-        if "\0" in name_or_path or not path.is_file():
-            raise ValueError(f"profile {name_or_path!r}: neither a bundled selection profile "
-                             f"({', '.join(bundled_profiles())}) nor a file")
-    try:
-        raw = read_yaml(path, "selection profile")
-    except YamlFileError as exc:
-        raise ValueError(str(exc)) from None
-    if not isinstance(raw, dict):
-        raise ValueError(f"{path}: expected a mapping of profile fields, got {type(raw).__name__}")
+    path = bundled_or_file(name_or_path, PROFILE_DIR, "selection profile", bundled_profiles())
+    stat = path.stat()
+    return _read(path.resolve(), stat.st_mtime_ns, stat.st_size)
+
+
+@lru_cache(maxsize=64)
+def _read(path: Path, mtime_ns: int, size: int) -> SelectionProfile:
+    """A profile file, validated (cached while the file is unchanged: a scenario reads its profile twice)."""
+    raw = read_mapping(path, "selection profile", "profile")  # a YamlFileError is a ValueError
     try:
         return SelectionProfile.model_validate(raw)
     except ValidationError as exc:

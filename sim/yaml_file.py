@@ -16,6 +16,8 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
+from sim.inputs import show
+
 MAX_FILE_BYTES = 256_000
 """Largest configuration file read (bytes); the bundled ones are a few kB."""
 MAX_VALUES = 30_000
@@ -111,6 +113,25 @@ def read_yaml(path: Path, what: str = "file") -> Any:
     if nodes > MAX_NODES:
         raise YamlFileError(f"{path}: expands to more than {MAX_NODES:,} YAML nodes: not a {what}")
     return data
+
+
+def read_mapping(path: Path, what: str, fields: str) -> dict:
+    """``read_yaml`` of a file that must hold a mapping (of ``fields`` fields); YamlFileError otherwise."""
+    raw = read_yaml(path, what)
+    if not isinstance(raw, dict):
+        raise YamlFileError(f"{path}: expected a mapping of {fields} fields, got {type(raw).__name__}")
+    return raw
+
+
+def bundled_or_file(name: str, directory: Path, what: str, bundled: list[str]) -> Path:
+    """``directory/NAME.yaml`` when ``name`` is bundled there, else ``name`` as a path to a file; ValueError
+    naming both otherwise."""
+    path = directory / f"{name}.yaml"
+    if not path.is_file():
+        path = Path(name)
+        if "\0" in name or not path.is_file():
+            raise ValueError(f"{what} {show(name)}: neither a bundled {what} ({', '.join(bundled)}) nor a file")
+    return path
 
 
 @dataclass

@@ -14,7 +14,7 @@ from typing import Annotated
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 
 from sim.world.limits import MAX_DENSITY_PER_HA
-from sim.yaml_file import YamlFileError, first_problem, read_yaml
+from sim.yaml_file import YamlFileError, first_problem, read_mapping
 
 BIOME_DIR = Path(__file__).resolve().parent.parent / "biomes"
 
@@ -187,11 +187,9 @@ def load_biome(name_or_path: str | Path) -> Biome:
 @lru_cache(maxsize=256)
 def _load(path: Path, mtime_ns: int, size: int) -> Biome:
     try:
-        raw = read_yaml(path, "biome")
+        raw = read_mapping(path, "biome", "biome")
     except YamlFileError as exc:
         raise BiomeError(str(exc)) from None
-    if not isinstance(raw, dict):
-        raise BiomeError(f"{path}: expected a mapping of biome fields, got {type(raw).__name__}")
     try:
         return Biome.model_validate(raw)
     except ValidationError as exc:

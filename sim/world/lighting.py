@@ -19,7 +19,7 @@ from pydantic import ValidationError
 
 from sim.inputs import check_fields, check_number, show
 from sim.world.biome import SkySpec
-from sim.yaml_file import YamlFileError, first_problem, read_yaml
+from sim.yaml_file import bundled_or_file, first_problem, read_mapping
 
 LIGHTING_DIR = Path(__file__).resolve().parent.parent / "lighting"
 SKY_FIELDS = tuple(SkySpec.model_fields)
@@ -37,12 +37,7 @@ def bundled_presets() -> list[str]:
 
 @lru_cache(maxsize=64)
 def _read_preset(path: Path) -> dict[str, Any]:
-    try:
-        raw = read_yaml(path, "light preset")
-    except YamlFileError as exc:
-        raise ValueError(str(exc)) from None
-    if not isinstance(raw, dict):
-        raise ValueError(f"{path}: expected a mapping of sky fields, got {type(raw).__name__}")
+    raw = read_mapping(path, "light preset", "sky")  # a YamlFileError is a ValueError
     raw.pop("description", None)
     check_fields(str(path), raw, SKY_FIELDS, ())
     return raw
@@ -55,13 +50,7 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
         raise ValueError(f"preset: must be a preset name or a YAML path, got {show(name_or_path)}")
     if name_or_path == BASE_PRESET:
         return {}
-    path = LIGHTING_DIR / f"{name_or_path}.yaml"
-    if not path.is_file():
-        path = Path(name_or_path)
-        if "\0" in name_or_path or not path.is_file():
-            raise ValueError(f"preset {show(name_or_path)}: neither a bundled preset ({', '.join(bundled_presets())}"
-                             f") nor a file")
-    return dict(_read_preset(path.resolve()))
+    return dict(_read_preset(bundled_or_file(name_or_path, LIGHTING_DIR, "preset", bundled_presets()).resolve()))
 
 
 @dataclass(frozen=True)
