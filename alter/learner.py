@@ -51,6 +51,9 @@ class LearnerConfig:
     """The newest frame alone must also lie within CD_LiDAR of the serving head, so a failed camera falls back
     to LiDAR at once rather than when it fills half of the 10-frame window (ours; False: the paper's rule)."""
     usable_window_s: float = 20.0
+    serve: Literal["nearest", "latest"] = field(default="nearest", repr=False)
+    """Which head inference considers: the one whose bank lies nearest the window (the paper's) or, as an
+    ablation (a model selection that ignores the distances), the head published last."""
     straddle: Literal["mixed", "new", "neither"] = "mixed"
     """Which frames choose the head a buffer trains: its validation frames with the previous buffer's (the
     paper's "mixed": across an environment change, usually the old head), its own only ("new"), or, when
@@ -242,9 +245,7 @@ class AlterLearner:
         due = [p for p in self.pending if p[0] <= now]
         self.pending = [p for p in self.pending if p[0] > now]
         for _, head, result in due:
-            snap = result.result()
-            if head in self.ensemble.heads:
-                head.published = snap
+            self.ensemble.publish(head, result.result())
 
     # --- inference ------------------------------------------------------------------------------------
 
@@ -260,7 +261,8 @@ class AlterLearner:
         if not self.config.model_selection:
             head = self.ensemble.heads[0] if self.ensemble.heads else None
             return head if head is not None and head.published is not None else None
-        head = self.ensemble.for_inference(torch.stack([e for _, e in self.window]), now, self.config.lidar_fallback)
+        head = self.ensemble.for_inference(torch.stack([e for _, e in self.window]), now, self.config.lidar_fallback,
+                                           self.config.serve)
         if head is not None and self.config.camera_guard and self.config.lidar_fallback:
             newest = cosine_distance(frame.embedding.cpu()[None], head.published.bank)
             if newest >= self.ensemble.config.cd_lidar:

@@ -71,6 +71,18 @@ def switch_lines(windows: list[dict]) -> str:
     return "\n\nSwitches:\n\n" + "\n".join(lines) if lines else ""
 
 
+def return_lines(sc: Scenario, metrics: dict) -> str:
+    """On each return to a biome driven before, when each ALTER-family method served that biome's head again."""
+    lines = []
+    for m in sc.methods:
+        for r in metrics["methods"][m].get("returns", []):
+            when = (f"again from frame {r['served_at_frame']} ({r['served_after_s']:g} s after entering)"
+                    if r["served_at_frame"] is not None else "not again in the segment")
+            lines.append(f"- back in {r['biome']} at {r['entered_s']:g} s, {LABELS[m]}: {r['head'] or 'LiDAR'} "
+                         f"(what served there before) {when}")
+    return "Returns:\n\n" + "\n".join(lines) if lines else ""
+
+
 def write_report(out: Path, sc: Scenario, metrics: dict, scoring) -> None:
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     _plot_miou(out / "miou_over_time.png", sc, scoring.timeline)
@@ -107,6 +119,8 @@ mIoU by range (each method's own predicted pixels):
 {ranges}
 
 {fault_table(sc, metrics)}
+
+{return_lines(sc, metrics)}
 
 ![mIoU over time](miou_over_time.png)
 

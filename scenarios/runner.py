@@ -27,6 +27,7 @@ from scenarios.closed_loop import FrameRecord, run_drive
 from scenarios.methods import ALTER_FAMILY, METHODS, online
 from scenarios.metrics import Scorer, fill_each, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
+from scenarios.returns import returns
 from scenarios.schema import Scenario
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
 from sim.output_dir import write_atomically
@@ -41,7 +42,7 @@ def learner_config(sc: Scenario) -> LearnerConfig:
     return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
                                            precision=t.precision, batch_frames=t.batch_frames),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
-                         inference_window_s=sel.inference_window_s, straddle=sel.straddle,
+                         inference_window_s=sel.inference_window_s, straddle=sel.straddle, serve=sel.serve,
                          model_selection=sel.model_selection,
                          lidar_fallback=sel.lidar_fallback, seed=sc.seed)
 
@@ -226,6 +227,9 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
         if m in learners:
             metrics["methods"][m]["heads_created"] = learners[m].ensemble.next_id
             metrics["methods"][m]["straddled_buffers_s"] = [round(t, 1) for t in learners[m].straddled]
+            metrics["methods"][m]["returns"] = returns(scoring.timeline.t, scoring.timeline.segment,
+                                                       scoring.timeline.source.get(m, []),
+                                                       [seg.biome for seg in sc.route])
             metrics["methods"][m]["cycles"] = [{"t": round(c.t_ready, 1), "head": c.head_id, "new": c.new_head,
                                                 "distances": [round(d, 3) for d in c.distances],
                                                 "usable_loss": round(c.usable_loss, 3)} for c in learners[m].cycles]

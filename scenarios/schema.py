@@ -122,7 +122,7 @@ class Training(Strict):
 
 class Selection(Strict):
     """Model selection's cosine-distance thresholds (the paper's by default; ``alter-sim distances`` measures
-    where a log's domains lie, ALTER-NOTES.md section 5.1), and two switches for ablations."""
+    where a log's domains lie, ALTER-NOTES.md section 5.1), and switches for ablations."""
 
     profile: str | None = Field(None, min_length=1, max_length=4096)
     """A selection profile (``scenarios/selection``, or a path) whose cd_new and cd_lidar apply where this
@@ -146,6 +146,9 @@ class Selection(Strict):
     straddle: Literal["mixed", "new", "neither"] = "mixed"
     """What chooses the head a buffer trains: its validation frames with the previous buffer's (the paper's),
     its own only, or neither head trains when the two lie more than cd_new apart (alter/learner.py)."""
+    serve: Literal["nearest", "latest"] = "nearest"
+    """Which head inference serves: the nearest to the recent frames (the paper's) or, as an ablation that
+    ignores the distances, the head published last (still subject to cd_lidar and the usability check)."""
     model_selection: bool = True
     """False: ALTER trains and serves one head (what ``alter_no_ms`` runs), for every ALTER method."""
     lidar_fallback: bool = True

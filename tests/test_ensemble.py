@@ -57,3 +57,19 @@ def test_capacity_drops_the_least_recently_used():
     a.last_used = 5.0
     ens.add(UNetDecoder(), bank=_scene(3), now=6.0)
     assert a in ens.heads and b not in ens.heads and len(ens.heads) == 2
+
+
+def test_serving_the_latest_head_ignores_which_head_lies_nearest():
+    """The ablation ``serve="latest"``: the head published last serves, however near another head lies, until
+    another head is published; it still falls back to LiDAR where that head lies beyond CD_LiDAR."""
+    ens = Ensemble(EnsembleConfig(cd_lidar=0.9))
+    forest, hill = _scene(1), _scene(2)
+    a = ens.add(UNetDecoder(), bank=forest, usable=True, publish=True)
+    b = ens.add(UNetDecoder(), bank=hill, usable=True, publish=True)
+    assert ens.for_inference(forest, 1.0) is a and ens.for_inference(hill, 1.0) is b
+    assert ens.for_inference(forest, 2.0, serve="latest") is b
+    ens.publish(a, a.snapshot())
+    assert ens.latest is a and ens.for_inference(hill, 3.0, serve="latest") is a
+    black = torch.zeros(3, 1280)
+    black[:, 0] = 1.0
+    assert ens.for_inference(black, 4.0, serve="latest") is None

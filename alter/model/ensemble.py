@@ -4,7 +4,8 @@ Training selection: the head whose training-frame embeddings are closest (cosine
 to the validation frames' is trained; if every distance exceeds CD_new, a new head is made as a copy of the
 closest one (empty bank, not usable); at capacity the least recently used head is dropped.
 Inference selection: the head closest to the mean of the last incoming frames serves if its distance is
-under CD_LiDAR and it is usable; otherwise the LiDAR-only prediction is used.
+under CD_LiDAR and it is usable; otherwise the LiDAR-only prediction is used. (An ablation serves the head
+published last instead of the nearest: ``serve="latest"``.)
 """
 
 from __future__ import annotations
@@ -76,6 +77,8 @@ class Ensemble:
         self.config = config
         self.heads: list[Head] = []
         self.next_id = 0
+        self.latest: Head | None = None
+        """The head published last (a pretrained head on adding, a trained one at its publication)."""
 
     def add(self, decoder: UNetDecoder, bank: torch.Tensor | None = None, usable: bool = False,
             now: float = 0.0, publish: bool = False) -> Head:
@@ -85,11 +88,17 @@ class Ensemble:
             self.heads.remove(min(self.heads, key=lambda h: h.last_used))
         head = Head(self.next_id, decoder, torch.optim.Adam(decoder.parameters(), lr=self.config.lr),
                     bank if bank is not None else torch.zeros(0, 1280), usable, now)
-        if publish:
-            head.published = head.snapshot()
         self.next_id += 1
         self.heads.append(head)
+        if publish:
+            self.publish(head, head.snapshot())
         return head
+
+    def publish(self, head: Head, snapshot: Published) -> None:
+        """Make ``snapshot`` what inference sees of ``head`` (if the head is still in the ensemble)."""
+        if head in self.heads:
+            head.published = snapshot
+            self.latest = head
 
     def distances(self, query: torch.Tensor) -> list[float]:
         """Cosine distance of the query to each head's training bank, in head order."""
@@ -110,16 +119,20 @@ class Ensemble:
         best.last_used = now
         return best, False
 
-    def for_inference(self, recent_embeddings: torch.Tensor, now: float, fallback: bool = True) -> Head | None:
+    def for_inference(self, recent_embeddings: torch.Tensor, now: float, fallback: bool = True,
+                      serve: str = "nearest") -> Head | None:
         """The head that should serve (its published version), or None for the LiDAR fallback; without
-        ``fallback`` the nearest published head, however far or unusable."""
+        ``fallback`` the chosen published head, however far or unusable. ``serve``: "nearest" (the paper's)
+        or "latest" (the head published last, ignoring the distances: an ablation)."""
         live = [h for h in self.heads if h.published is not None]
         if not live:
             return None
-        d = [cosine_distance(recent_embeddings, h.published.bank) for h in live]
-        i = min(range(len(d)), key=d.__getitem__)
-        head = live[i]
-        if fallback and not (d[i] < self.config.cd_lidar and head.published.usable):
+        if serve == "latest" and self.latest in live:
+            head = self.latest
+        else:
+            head = min(live, key=lambda h: cosine_distance(recent_embeddings, h.published.bank))
+        far = cosine_distance(recent_embeddings, head.published.bank) >= self.config.cd_lidar
+        if fallback and (far or not head.published.usable):
             return None
         head.last_used = now
         return head
