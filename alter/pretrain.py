@@ -18,11 +18,13 @@ def pretrain(sequences: Sequence[Iterable[tuple[CameraImage, np.ndarray]]], cach
              config: LearnerConfig = LearnerConfig(), label_delay_s: float = 5.0, gap_s: float = 60.0,
              progress=None) -> list[Head]:
     """Heads trained on labelled frames ((image, cost) pairs in time order, one iterable per sequence).
-    Each sequence's clock is shifted to start ``gap_s`` after the previous one ended, so buffers and the
-    usability window never mix sequences. Returns the ensemble's heads."""
+    Each sequence's clock is shifted to start ``gap_s`` after the previous one ended, so the usability window
+    never mixes sequences, and the frames of a sequence left over from its last buffer are dropped, so no
+    buffer (and no selection set) mixes them either. Returns the ensemble's heads."""
     learner = AlterLearner(cache, dataclasses.replace(config, adapt=True))
     end: float | None = None
     for sequence in sequences:
+        learner.buffers.reset()
         offset = None
         for image, cost in sequence:
             if offset is None:

@@ -38,3 +38,16 @@ def test_split_is_seeded():
             if out is not None:
                 return [f.t for f in out.val]
     assert run(1) == run(1) and run(1) != run(2)
+
+
+def test_reset_starts_a_drive_of_its_own():
+    """After ``reset`` (pretraining's next sequence) no buffer holds the previous drive's leftover frames and
+    the selection set holds no validation frame of it."""
+    b = BufferBuilder(rng=np.random.default_rng(0))
+    cut = [b.add(_frame(k / 1.4), now=0.0) for k in range(20)]  # one buffer of 14, six frames left over
+    first = next(x for x in cut if x is not None)
+    b.reset()
+    later = [b.add(_frame(100.0 + k / 1.4), now=0.0) for k in range(14)]
+    second = next(x for x in later if x is not None)
+    assert all(f.t >= 100.0 for f in second.train + second.val) and second.selection_val == second.val
+    assert len(second.train) == 10 and first.val[0] not in second.selection_val

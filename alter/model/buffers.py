@@ -52,6 +52,11 @@ class BufferBuilder:
             return None
         return self._cut(now)
 
+    def reset(self) -> None:
+        """Forget the frames not yet cut and the previous validation frames: the next frame starts a drive of
+        its own (pretraining's sequences), so no buffer or selection set spans two drives."""
+        self._frames, self._prev_val, self._start = [], [], None
+
     def _cut(self, now: float) -> Buffer:
         c = self.config
         frames, self._frames, self._start = self._frames, [], None
