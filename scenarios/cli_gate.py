@@ -21,6 +21,8 @@ def gate_command(args: argparse.Namespace) -> int:
     if args.add_machine is not None and (args.update or args.inject or condition != gate_noise.Condition("as asked")):
         raise ValueError("--add-machine runs the nominal gate on this machine: drop --update, --inject and the "
                          "nuisance flags")
+    if args.extend is not None:
+        _check_extend(args, condition)
     if args.update and condition != gate_noise.Condition("as asked"):
         raise ValueError("--update records the nominal run (and measures the nuisances itself): drop --sensor-seed, "
                          "--threads, --precision and --cpu")
@@ -37,8 +39,17 @@ def _gate_check(args: argparse.Namespace, condition) -> int:
 
     nominal = condition == gate_noise.Condition("as asked")
     out = Path(args.out)
-    runs = (gate.run_gate(out, progress=not args.quiet) if nominal
+    names = tuple(args.extend) if args.extend else gate.GATE_SCENARIOS
+    runs = (gate.run_gate(out, progress=not args.quiet, names=names) if nominal
             else gate_noise.measure(condition, out, progress=not args.quiet)["runs"])
+    if args.extend:
+        baseline = gate_noise.extend(gate.load_baseline(), runs, out, progress=not args.quiet)
+        gate.write_baseline(baseline)
+        for what, (ok, numbers) in gate.orderings(runs, baseline).items():
+            print(f"  {'ok  ' if ok else 'FAIL'} {what}: {numbers}")
+        print(f"gate: wrote {gate.BASELINE} ({', '.join(names)} added, figures not compared until the other CPU "
+              "kind is folded in); commit it")
+        return 0
     if args.update:
         return _gate_update(runs, out, args.quiet)
     if args.add_machine is not None:
@@ -64,6 +75,21 @@ def _gate_check(args: argparse.Namespace, condition) -> int:
     print(f"gate: {len(problems)} figure(s) out of tolerance, {len(broken)} ordering(s) broken"
           if problems or broken else "gate: every figure within tolerance, every ordering holds")
     return 1 if problems or broken else 0
+
+
+def _check_extend(args: argparse.Namespace, condition) -> None:
+    from scenarios import gate, gate_noise
+
+    if args.update or args.inject or args.add_machine is not None or condition != gate_noise.Condition("as asked"):
+        raise ValueError("--extend records new gate scenarios on this machine: drop --update, --add-machine, "
+                         "--inject and the nuisance flags")
+    held = gate.load_baseline().figures
+    for name in args.extend:
+        if name not in gate.GATE_SCENARIOS:
+            raise ValueError(f"--extend {name}: not a gate scenario (scenarios/gate.py GATE_SCENARIOS: "
+                             f"{', '.join(gate.GATE_SCENARIOS)})")
+        if name in held:
+            raise ValueError(f"--extend {name}: the baseline holds it already (`make update-baseline` re-records all)")
 
 
 def _gate_update(runs: dict, out: Path, quiet: bool) -> int:

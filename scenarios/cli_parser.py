@@ -174,6 +174,10 @@ def _add_gate(sub) -> None:
     g.add_argument("--add-machine", metavar="NAME", default=None,
                    help="run the gate here and fold it into scenarios/ci_baseline.json as one more nuisance named "
                         "NAME (another CPU kind, measured): the figures stay, the spreads widen to cover it")
+    g.add_argument("--extend", nargs="+", metavar="SCENARIO", default=None,
+                   help="record gate scenarios the baseline lacks (nominal run and this machine's nuisances) and add "
+                        "them to scenarios/ci_baseline.json; their figures are compared once --add-machine has run "
+                        "on the other CPU kind, their orderings at once")
     g.add_argument("--inject", action="append", metavar="NAME",
                    help="run the gate with a deliberate regression (repeatable; 'all': every one) and report "
                         "what caught it; exits 1 if one was not caught")

@@ -22,7 +22,13 @@ import numpy as np
 from scenarios.runner import run_scenario
 from scenarios.schema import load_scenario
 
-GATE_SCENARIOS = ("ci_forest_to_hill_dropout", "ci_hill_to_forest")
+GATE_SCENARIOS = ("ci_forest_to_hill_dropout", "ci_hill_to_forest", "ci_forest_hill_forest")
+SELECTION_SCENARIOS = ("ci_forest_hill_forest",)
+"""Gate scenarios with a head per biome pretrained and a route that returns to a biome: there model selection
+must lift ALTER clearly (beyond the margin) above ALTER w/o model selection in F15, and serve a biome's head
+again soon after returning to it."""
+RETURN_WITHIN_S = 5.0
+"""How soon after re-entering a biome ALTER must serve again the head that served there before (s)."""
 BASELINE = Path(__file__).parent / "ci_baseline.json"
 K = 3.0
 """A figure fails beyond this many times its spread under the nuisances."""
@@ -53,8 +59,12 @@ def figures(metrics: dict) -> dict[str, float | None]:
 def _pairs(name: str, metrics: dict) -> dict[str, tuple[float | None, float | None]]:
     """Each ordering of a run: ALTER's mIoU-H and the compared method's."""
     m = metrics["methods"]
-    return {f"{name}: ALTER above {label}{when} (mIoU-H)": (m["alter"][key], m[other][key])
-            for key, when in WHEN for other, label in COMPARED}
+    out = {f"{name}: ALTER above {label}{when} (mIoU-H)": (m["alter"][key], m[other][key])
+           for key, when in WHEN for other, label in COMPARED}
+    if name in SELECTION_SCENARIOS:
+        out[f"{name}: ALTER clearly above ALTER w/o model selection in the first 15 s of each segment (mIoU-H)"] = (
+            m["alter"]["miou_h_f15"], m["alter_no_ms"]["miou_h_f15"])
+    return out
 
 
 def differences(name: str, metrics: dict) -> dict[str, float | None]:
@@ -80,6 +90,9 @@ class Baseline:
     recorded_on: dict = field(default_factory=dict)
     holds: dict[str, bool] = field(default_factory=dict)
     """Which orderings and fault checks held when the baseline was recorded: the gate fails if one stops."""
+    ungated: dict[str, dict] = field(default_factory=dict)
+    """Scenarios whose figures are recorded but not compared, with why (added on one CPU kind: the other kind
+    may move them beyond spreads measured on this one); their orderings and checks are gated."""
 
     def tolerance(self, scenario: str, key: str) -> float | None:
         """The largest accepted change of a figure (None: any value, the figure's presence itself varies)."""
@@ -120,7 +133,7 @@ def tolerance(key: str, spread: float | None) -> float | None:
 def problems(baseline: Baseline, current: Figures) -> list[tuple[float, str]]:
     """Every figure that left its tolerance (with how far it moved), appeared or disappeared (moved 0)."""
     out = []
-    for scenario in sorted(set(baseline.figures) | set(current)):
+    for scenario in sorted((set(baseline.figures) | set(current)) - set(baseline.ungated)):
         old, new = baseline.figures.get(scenario, {}), current.get(scenario, {})
         for key in sorted(set(old) | set(new)):
             a, b = old.get(key, "missing"), new.get(key, "missing")
@@ -143,6 +156,8 @@ def closest(baseline: Baseline, current: Figures) -> tuple[float, str]:
     """The figure that came nearest its tolerance: its change as a fraction of the tolerance, and its name."""
     best = (0.0, "-")
     for scenario, figs in current.items():
+        if scenario in baseline.ungated:
+            continue
         for key, b in figs.items():
             a, tol = baseline.figures.get(scenario, {}).get(key), baseline.tolerance(scenario, key)
             if isinstance(a, float) and isinstance(b, float) and tol:
@@ -161,8 +176,8 @@ def orderings(runs: dict[str, dict], baseline: Baseline | None = None) -> dict[s
                 continue
             margin = (baseline.margin(what) or 0.0) if baseline is not None else 0.0
             d = a - b
-            ok = d > -margin if margin else d > 0
-            verdict = "above" if d > margin else "within noise" if ok else "below"
+            ok = d > margin if " clearly above " in what else d > -margin if margin else d > 0
+            verdict = "above" if d > margin else "within noise" if d > -margin or (ok and not margin) else "below"
             out[what] = (ok, f"{a:.3f} vs {b:.3f}: {verdict} (margin {margin:.3f})")
         for w in m.get("faults", {}).get("windows", []):
             if w["type"] != "camera_dropout":
@@ -174,7 +189,18 @@ def orderings(runs: dict[str, dict], baseline: Baseline | None = None) -> dict[s
                 f"from frame {first}, {during:.2f} of its frames")
             out[f"{name}: a visual head serves again within 15 s after"] = (
                 back is not None and back <= 15.0, f"{back} s after")
+        if name in SELECTION_SCENARIOS:
+            out.update(_returns_check(name, m))
     return out
+
+
+def _returns_check(name: str, metrics: dict) -> dict[str, tuple[bool, str]]:
+    """Whether ALTER served each biome's earlier head again within ``RETURN_WITHIN_S`` of returning to it."""
+    back = metrics["methods"]["alter"].get("returns", [])
+    ok = bool(back) and all(r["served_after_s"] is not None and r["served_after_s"] <= RETURN_WITHIN_S for r in back)
+    told = "; ".join(f"{r['biome']} at {r['entered_s']:g} s: {r['head'] or 'LiDAR'} after {r['served_after_s']} s"
+                     for r in back) or "no return to a biome"
+    return {f"{name}: ALTER serves a biome's head again within {RETURN_WITHIN_S:g} s of returning": (ok, told)}
 
 
 def broken(baseline: Baseline, checks: dict[str, tuple[bool, str]]) -> list[str]:
@@ -183,11 +209,11 @@ def broken(baseline: Baseline, checks: dict[str, tuple[bool, str]]) -> list[str]
 
 
 def run_gate(out: Path, log: Callable[[str], None] = print, progress: bool = False,
-             overrides: dict | None = None) -> dict[str, dict]:
-    """Run every gate scenario into ``out/NAME`` (``overrides`` laid over each scenario's fields); returns
-    their metrics by scenario name."""
+             overrides: dict | None = None, names: tuple[str, ...] = GATE_SCENARIOS) -> dict[str, dict]:
+    """Run the gate scenarios (every one by default) into ``out/NAME`` (``overrides`` laid over each
+    scenario's fields); returns their metrics by scenario name."""
     runs = {}
-    for name in GATE_SCENARIOS:
+    for name in names:
         log(f"gate: running {name} ...")
         runs[name] = run_scenario(load_scenario(name, overrides=overrides), out / name, name, progress=progress)
     return runs
@@ -201,7 +227,7 @@ def load_baseline(path: Path = BASELINE) -> Baseline:
         raise ValueError(f"{path}: a baseline without spreads (from before the noise-derived gate); "
                          "run `make update-baseline` to record one")
     return Baseline(doc["figures"], doc["spread"], doc["orderings"], doc["ordering_spread"],
-                    doc.get("nuisances", []), doc.get("recorded_on", {}), doc.get("holds", {}))
+                    doc.get("nuisances", []), doc.get("recorded_on", {}), doc.get("holds", {}), doc.get("ungated", {}))
 
 
 def write_baseline(baseline: Baseline, path: Path = BASELINE) -> None:
@@ -210,7 +236,7 @@ def write_baseline(baseline: Baseline, path: Path = BASELINE) -> None:
            "rule": {"k": K, "floor": FLOOR}, "recorded_on": baseline.recorded_on,
            "figures": baseline.figures, "spread": baseline.spread,
            "orderings": baseline.orderings, "ordering_spread": baseline.ordering_spread,
-           "holds": baseline.holds, "nuisances": baseline.nuisances}
+           "holds": baseline.holds, "ungated": baseline.ungated, "nuisances": baseline.nuisances}
     path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
 
 

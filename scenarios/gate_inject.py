@@ -14,6 +14,8 @@ INJECTIONS: dict[str, tuple[str, dict]] = {
     "no_training": ("no optimizer step online (training.steps_per_cycle 0)", {"training": {"steps_per_cycle": 0}}),
     "no_model_selection": ("ALTER keeps one head (selection.model_selection false)",
                            {"selection": {"model_selection": False}}),
+    "nearest_head_ignored": ("inference serves the head published last, not the nearest (selection.serve latest)",
+                             {"selection": {"serve": "latest"}}),
     "label_delay_0s": ("labels from the map as it stands when the image is taken (labels.delay_s 0)",
                        {"labels": {"delay_s": 0.0}}),
     "label_delay_30s": ("labels 30 s late, from a map that has moved on (labels.delay_s 30)",

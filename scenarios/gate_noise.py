@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from scenarios.cpu_kind import env_for
-from scenarios.gate import Baseline, Figures, all_differences, figures, orderings, run_gate
+from scenarios.gate import GATE_SCENARIOS, Baseline, Figures, all_differences, figures, orderings, run_gate
 
 
 @dataclass(frozen=True)
@@ -64,12 +64,14 @@ def nuisances() -> tuple[list[Condition], list[str]]:
                  "by 'precision bf16' (emulated here)"]
 
 
-def measure(condition: Condition, out: Path, progress: bool = False) -> dict:
-    """The gate's figures and ordering differences under ``condition``, from a run in a fresh process."""
+def measure(condition: Condition, out: Path, progress: bool = False,
+            names: tuple[str, ...] = GATE_SCENARIOS) -> dict:
+    """The gate's figures and ordering differences under ``condition`` (of the scenarios ``names``), from a run
+    in a fresh process."""
     out.mkdir(parents=True, exist_ok=True)
     result = out / "measured.json"
     cmd = [sys.executable, "-m", "scenarios.gate_noise", "--out", str(out), "--json", str(result),
-           "--condition", json.dumps(asdict(condition))]
+           "--condition", json.dumps(asdict(condition)), "--scenarios", *names]
     if not progress:
         cmd.append("--quiet")
     env = {**os.environ, **env_for(condition.cpu)}
@@ -92,6 +94,17 @@ def spread(base: dict[str, float | None], others: list[dict[str, float | None]])
         else:
             out[key] = round(max((abs(v - v0) for v in values), default=0.0), 4)
     return out
+
+
+def spreads(figs: Figures, diffs: dict[str, float | None],
+            measured: list[dict]) -> tuple[Figures, dict[str, float | None]]:
+    """Each figure's and ordering difference's spread over the nuisance runs that measured its scenario (a
+    scenario added later was measured by fewer of them)."""
+    fig_spread = {n: spread(f, [m["figures"][n] for m in measured if n in m["figures"]]) for n, f in figs.items()}
+    ord_spread: dict[str, float | None] = {}
+    for key, v in diffs.items():
+        ord_spread |= spread({key: v}, [m["orderings"] for m in measured if key in m["orderings"]])
+    return fig_spread, ord_spread
 
 
 def cpu_name() -> str:
@@ -122,15 +135,45 @@ def record(runs: dict[str, dict], out: Path, log: Callable[[str], None] = print,
                          "figures": m["figures"], "orderings": m["orderings"]})
     base: Figures = {n: figures(m) for n, m in runs.items()}
     diffs = all_differences(runs)
+    fig_spread, ord_spread = spreads(base, diffs, measured)
     baseline = Baseline(
-        figures=base,
-        spread={n: spread(f, [m["figures"][n] for m in measured]) for n, f in base.items()},
-        orderings=diffs, ordering_spread=spread(diffs, [m["orderings"] for m in measured]),
-        nuisances=measured,
+        figures=base, spread=fig_spread, orderings=diffs, ordering_spread=ord_spread, nuisances=measured,
         recorded_on={"cpu": cpu_name(), "arithmetic": arithmetic("auto", torch.device("cpu")),
                      "date": datetime.date.today().isoformat(), "not_measured": skipped})
     baseline.holds = {what: ok for what, (ok, _) in orderings(runs, baseline).items()}
     return baseline
+
+
+def extend(baseline: Baseline, runs: dict[str, dict], out: Path, log: Callable[[str], None] = print,
+           progress: bool = False) -> Baseline:
+    """The baseline with the gate scenarios of ``runs`` (nominal runs on this machine) added beside the ones
+    it holds: their figures and this machine's nuisances' spreads, their orderings and checks gated; their
+    figures are not compared (``ungated``) until a machine of the other CPU kind is folded in."""
+    import torch
+
+    from alter.model.device import arithmetic
+
+    names = tuple(runs)
+    conditions, _ = nuisances()
+    here = {"cpu": cpu_name(), "arithmetic": arithmetic("auto", torch.device("cpu")),
+            "date": datetime.date.today().isoformat()}
+    measured = list(baseline.nuisances)
+    for i, c in enumerate(conditions, 1):
+        log(f"gate: nuisance {i}/{len(conditions)} for {', '.join(names)}: {c.name} ...")
+        m = measure(c, out / "nuisance" / c.slug, progress, names)
+        measured.append({"name": f"{c.name} ({', '.join(names)}, {here['cpu']})", "condition": asdict(c),
+                         "arithmetic": m["arithmetic"], "figures": m["figures"], "orderings": m["orderings"]})
+    figs = {**baseline.figures, **{n: figures(m) for n, m in runs.items()}}
+    diffs = {**baseline.orderings, **all_differences(runs)}
+    fig_spread, ord_spread = spreads(figs, diffs, measured)
+    why = ("added on one CPU kind: its figures are compared once `alter-sim gate --add-machine` has folded in a "
+           "machine of the other kind; its orderings and checks are gated")
+    out_baseline = dataclasses.replace(baseline, figures=figs, spread=fig_spread, orderings=diffs,
+                                       ordering_spread=ord_spread, nuisances=measured,
+                                       ungated={**baseline.ungated, **{n: {**here, "why": why} for n in names}})
+    out_baseline.holds = {**baseline.holds,
+                          **{what: ok for what, (ok, _) in orderings(runs, out_baseline).items()}}
+    return out_baseline
 
 
 def fold_in(baseline: Baseline, runs: dict[str, dict], name: str) -> Baseline:
@@ -144,10 +187,11 @@ def fold_in(baseline: Baseline, runs: dict[str, dict], name: str) -> Baseline:
     entry = {"name": name, "condition": {"machine": cpu_name()}, "arithmetic": arithmetic("auto", torch.device("cpu")),
              "figures": {n: figures(m) for n, m in runs.items()}, "orderings": all_differences(runs)}
     measured = [n for n in baseline.nuisances if n["name"] != name] + [entry]
-    return dataclasses.replace(
-        baseline, nuisances=measured,
-        spread={n: spread(f, [m["figures"][n] for m in measured]) for n, f in baseline.figures.items()},
-        ordering_spread=spread(baseline.orderings, [m["orderings"] for m in measured]))
+    fig_spread, ord_spread = spreads(baseline.figures, baseline.orderings, measured)
+    isa = entry["arithmetic"].get("isa")
+    still = {n: u for n, u in baseline.ungated.items() if n not in runs or u.get("arithmetic", {}).get("isa") == isa}
+    return dataclasses.replace(baseline, nuisances=measured, spread=fig_spread, ordering_spread=ord_spread,
+                               ungated=still)
 
 
 def _child(argv: list[str]) -> int:
@@ -157,6 +201,7 @@ def _child(argv: list[str]) -> int:
     p.add_argument("--json", required=True)
     p.add_argument("--condition", required=True, help="a Condition as JSON")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--scenarios", nargs="+", default=list(GATE_SCENARIOS))
     args = p.parse_args(argv)
     condition = Condition(**json.loads(args.condition))
     import torch
@@ -168,7 +213,7 @@ def _child(argv: list[str]) -> int:
     if condition.threads is not None:
         torch.set_num_threads(condition.threads)
     runs = run_gate(Path(args.out), log=(lambda s: None) if args.quiet else print, progress=not args.quiet,
-                    overrides=condition.overrides())
+                    overrides=condition.overrides(), names=tuple(args.scenarios))
     doc = {"figures": {n: figures(m) for n, m in runs.items()}, "orderings": all_differences(runs),
            "arithmetic": arithmetic(condition.precision or "auto", torch.device("cpu")),
            "runs": {n: m for n, m in runs.items()}}

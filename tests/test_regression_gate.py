@@ -63,7 +63,14 @@ HOLDS = ["ci_forest_to_hill_dropout: ALTER above ALTER w/o adaptation (mIoU-H)",
          "ci_hill_to_forest: ALTER above ALTER w/o adaptation (mIoU-H)",
          "ci_hill_to_forest: ALTER above LiDAR-only (mIoU-H)",
          "ci_hill_to_forest: ALTER above ALTER w/o adaptation after adaptation (mIoU-H)",
-         "ci_hill_to_forest: ALTER above LiDAR-only after adaptation (mIoU-H)"]
+         "ci_hill_to_forest: ALTER above LiDAR-only after adaptation (mIoU-H)",
+         "ci_forest_hill_forest: ALTER above ALTER w/o adaptation (mIoU-H)",
+         "ci_forest_hill_forest: ALTER above LiDAR-only (mIoU-H)",
+         "ci_forest_hill_forest: ALTER above ALTER w/o adaptation after adaptation (mIoU-H)",
+         "ci_forest_hill_forest: ALTER above LiDAR-only after adaptation (mIoU-H)",
+         "ci_forest_hill_forest: ALTER clearly above ALTER w/o model selection in the first 15 s of each segment "
+         "(mIoU-H)",
+         "ci_forest_hill_forest: ALTER serves a biome's head again within 5 s of returning"]
 DOES_NOT_HOLD_YET = ["ci_forest_to_hill_dropout: ALTER above LiDAR-only (mIoU-H)"]
 
 
@@ -85,3 +92,22 @@ def test_the_baseline_records_what_held(baseline):
 def test_ordering_not_yet_reached(runs, baseline, what):
     ok, numbers = gate.orderings(runs, baseline)[what]
     assert ok, f"{what}: {numbers}"
+
+
+def test_pretraining_on_two_biomes_makes_a_head_for_each(runs):
+    """With the calibrated profile (lite0-sim-256) the model-selection gate scenario's two pretraining drives,
+    forest and hill, make two heads, each usable, their banks further apart than CD_new (from the cache the
+    gate run filled, or built here)."""
+    from alter.model.encoder import FrozenEncoder
+    from alter.model.ensemble import cosine_distance
+    from alter.model.frame_cache import FrameCache, ModelInput
+    from scenarios.pretrained import pretrained_heads
+    from scenarios.runner import pretrain_config
+    from scenarios.schema import load_scenario
+    from scenarios.world_setup import label_config_for
+
+    sc = load_scenario(gate.SELECTION_SCENARIOS[0])
+    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
+    heads = pretrained_heads(sc.pretrained, cache, pretrain_config(sc), lambda s: None, False, label_config_for(sc))
+    assert len(heads) == 2 and all(h.usable for h in heads), [(h.id, h.usable, len(h.bank)) for h in heads]
+    assert cosine_distance(heads[0].bank, heads[1].bank) > sc.selection.cd_new

@@ -3,7 +3,8 @@ description: >-
   make demo: from a head pretrained on another stretch of forest, drive forest into hill. ALTER sees the hill
   lie far from its forest head, makes a hill head and trains it on the drive, and ends above the LiDAR-only
   view and the model that never adapts; small images, a few minutes on 2 cores. samples.png shows each
-  prediction beside the truth with the model that served it.
+  prediction beside the truth with the model that served it. A buffer trains the head its own frames choose
+  and inference looks at the last second of frames, as in the model-selection gate scenario.
 seed: 0
 route:
   - {biome: forest, sequence: 1, length_m: 160}
@@ -14,5 +15,5 @@ camera: {width: 256, height: 192, hz: 1.4}
 evaluation:
   - {start_s: 5, end_s: 115}
 pretrained: [ci_pretrain_forest]
-selection: {profile: lite0-sim-256}
+selection: {profile: lite0-sim-256, straddle: new, inference_window_s: 1.0}
 methods: [alter, alter_no_adapt, lidar_only, ssl_labels]
