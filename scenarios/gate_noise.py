@@ -107,6 +107,29 @@ def spreads(figs: Figures, diffs: dict[str, float | None],
     return fig_spread, ord_spread
 
 
+def measure_all(conditions: list[Condition], out: Path, names: tuple[str, ...], log: Callable[[str], None],
+                progress: bool, suffix: str = "") -> list[dict]:
+    """One nuisance entry per condition (its name with ``suffix``), each from a gate run of ``names`` in a
+    fresh process."""
+    entries = []
+    for i, c in enumerate(conditions, 1):
+        log(f"gate: nuisance {i}/{len(conditions)} for {', '.join(names)}: {c.name} ...")
+        m = measure(c, out / "nuisance" / c.slug, progress, names)
+        entries.append({"name": c.name + suffix, "condition": asdict(c), "arithmetic": m["arithmetic"],
+                        "figures": m["figures"], "orderings": m["orderings"]})
+    return entries
+
+
+def this_machine() -> dict:
+    """What a baseline records of the machine that measured it: CPU, arithmetic of ``auto``, date."""
+    import torch
+
+    from alter.model.device import arithmetic
+
+    return {"cpu": cpu_name(), "arithmetic": arithmetic("auto", torch.device("cpu")),
+            "date": datetime.date.today().isoformat()}
+
+
 def cpu_name() -> str:
     """The CPU's model name (lscpu's), for the record."""
     try:
@@ -120,26 +143,16 @@ def cpu_name() -> str:
 
 def record(runs: dict[str, dict], out: Path, log: Callable[[str], None] = print, progress: bool = False) -> Baseline:
     """A baseline from the nominal ``runs`` and the spread of every figure under this machine's nuisances."""
-    import torch
-
-    from alter.model.device import arithmetic
-
     conditions, skipped = nuisances()
     for line in skipped:
         log(f"gate: not measured: {line}")
-    measured = []
-    for i, c in enumerate(conditions, 1):
-        log(f"gate: nuisance {i}/{len(conditions)}: {c.name} ...")
-        m = measure(c, out / "nuisance" / c.slug, progress)
-        measured.append({"name": c.name, "condition": asdict(c), "arithmetic": m["arithmetic"],
-                         "figures": m["figures"], "orderings": m["orderings"]})
+    measured = measure_all(conditions, out, GATE_SCENARIOS, log, progress)
     base: Figures = {n: figures(m) for n, m in runs.items()}
     diffs = all_differences(runs)
     fig_spread, ord_spread = spreads(base, diffs, measured)
     baseline = Baseline(
         figures=base, spread=fig_spread, orderings=diffs, ordering_spread=ord_spread, nuisances=measured,
-        recorded_on={"cpu": cpu_name(), "arithmetic": arithmetic("auto", torch.device("cpu")),
-                     "date": datetime.date.today().isoformat(), "not_measured": skipped})
+        recorded_on={**this_machine(), "not_measured": skipped})
     baseline.holds = {what: ok for what, (ok, _) in orderings(runs, baseline).items()}
     return baseline
 
@@ -149,20 +162,10 @@ def extend(baseline: Baseline, runs: dict[str, dict], out: Path, log: Callable[[
     """The baseline with the gate scenarios of ``runs`` (nominal runs on this machine) added beside the ones
     it holds: their figures and this machine's nuisances' spreads, their orderings and checks gated; their
     figures are not compared (``ungated``) until a machine of the other CPU kind is folded in."""
-    import torch
-
-    from alter.model.device import arithmetic
-
     names = tuple(runs)
-    conditions, _ = nuisances()
-    here = {"cpu": cpu_name(), "arithmetic": arithmetic("auto", torch.device("cpu")),
-            "date": datetime.date.today().isoformat()}
-    measured = list(baseline.nuisances)
-    for i, c in enumerate(conditions, 1):
-        log(f"gate: nuisance {i}/{len(conditions)} for {', '.join(names)}: {c.name} ...")
-        m = measure(c, out / "nuisance" / c.slug, progress, names)
-        measured.append({"name": f"{c.name} ({', '.join(names)}, {here['cpu']})", "condition": asdict(c),
-                         "arithmetic": m["arithmetic"], "figures": m["figures"], "orderings": m["orderings"]})
+    here = this_machine()
+    measured = baseline.nuisances + measure_all(nuisances()[0], out, names, log, progress,
+                                                f" ({', '.join(names)}, {here['cpu']})")
     figs = {**baseline.figures, **{n: figures(m) for n, m in runs.items()}}
     diffs = {**baseline.orderings, **all_differences(runs)}
     fig_spread, ord_spread = spreads(figs, diffs, measured)
@@ -180,11 +183,8 @@ def fold_in(baseline: Baseline, runs: dict[str, dict], name: str) -> Baseline:
     """The baseline with the nominal gate ``runs`` of another machine as one more nuisance (replacing one of
     the same name): its figures stay, each spread widens to cover that machine. The real other CPU kind
     moves figures further than its approximation does (the AMD kind against an Intel baseline)."""
-    import torch
-
-    from alter.model.device import arithmetic
-
-    entry = {"name": name, "condition": {"machine": cpu_name()}, "arithmetic": arithmetic("auto", torch.device("cpu")),
+    here = this_machine()
+    entry = {"name": name, "condition": {"machine": here["cpu"]}, "arithmetic": here["arithmetic"],
              "figures": {n: figures(m) for n, m in runs.items()}, "orderings": all_differences(runs)}
     measured = [n for n in baseline.nuisances if n["name"] != name] + [entry]
     fig_spread, ord_spread = spreads(baseline.figures, baseline.orderings, measured)

@@ -127,12 +127,9 @@ class Ensemble:
         live = [h for h in self.heads if h.published is not None]
         if not live:
             return None
-        if serve == "latest" and self.latest in live:
-            head = self.latest
-        else:
-            head = min(live, key=lambda h: cosine_distance(recent_embeddings, h.published.bank))
-        far = cosine_distance(recent_embeddings, head.published.bank) >= self.config.cd_lidar
-        if fallback and (far or not head.published.usable):
+        d = {h.id: cosine_distance(recent_embeddings, h.published.bank) for h in live}
+        head = self.latest if serve == "latest" and self.latest in live else min(live, key=lambda h: d[h.id])
+        if fallback and not (d[head.id] < self.config.cd_lidar and head.published.usable):
             return None
         head.last_used = now
         return head
