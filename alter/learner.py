@@ -54,6 +54,10 @@ class LearnerConfig:
     serve: Literal["nearest", "latest"] = field(default="nearest", repr=False)
     """Which head inference considers: the one whose bank lies nearest the window (the paper's) or, as an
     ablation (a model selection that ignores the distances), the head published last."""
+    lidar_beyond: Literal["cd_lidar", "cd_new"] = field(default="cd_lidar", repr=False)
+    """The distance from the window to the nearest head beyond which inference falls back to LiDAR: CD_LiDAR
+    (the paper's) or CD_new (ours, a variant: an environment no head was trained on, where training makes a
+    new head, is served by LiDAR until that head is published)."""
     straddle: Literal["mixed", "new", "neither"] = "mixed"
     """Which frames choose the head a buffer trains: its validation frames with the previous buffer's (the
     paper's "mixed": across an environment change, usually the old head), its own only ("new"), or, when
@@ -262,7 +266,7 @@ class AlterLearner:
             head = self.ensemble.heads[0] if self.ensemble.heads else None
             return head if head is not None and head.published is not None else None
         head = self.ensemble.for_inference(torch.stack([e for _, e in self.window]), now, self.config.lidar_fallback,
-                                           self.config.serve)
+                                           self.config.serve, self.config.lidar_beyond)
         if head is not None and self.config.camera_guard and self.config.lidar_fallback:
             newest = cosine_distance(frame.embedding.cpu()[None], head.published.bank)
             if newest >= self.ensemble.config.cd_lidar:

@@ -179,16 +179,27 @@ def _tables(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers {args.workers}: more processes than this machine's {cpus} CPU(s) (each run "
                          f"holds ~1-1.5 GB)")
     out = Path(args.out)
-    check_output_dir(out, args.overwrite, resume=args.resume)
+    if args.tables_only and not (out / "runs").is_dir():
+        raise ValueError(f"--tables-only: {out} holds no runs of a sweep")
+    check_output_dir(out, args.overwrite, resume=args.resume or args.tables_only)
     earlier = Path(args.compare) if args.compare is not None else None
     if earlier is not None and not earlier.is_file():
         raise ValueError(f"--compare {earlier}: no such tables.json")
-    from scenarios.tables import run_tables
+    from scenarios.tables import ENSEMBLE_TABLE, TABLES, Sweep, run_tables
 
-    if args.overwrite or not out.exists() or not any(out.iterdir()):
+    if args.profile is not None:
+        from scenarios.selection_profile import load_profile
+
+        load_profile(args.profile)  # a bad name fails before anything runs
+    tables = {**TABLES, **ENSEMBLE_TABLE} if args.ensemble else TABLES
+    unknown = sorted(set(dict(args.seeds_of)) - {Path(n).stem for scen, _ in tables.values() for n in scen})
+    if unknown:
+        raise ValueError(f"--seeds-of {', '.join(unknown)}: not a scenario of these tables")
+    sweep = Sweep(args.seeds, dict(args.seeds_of), args.profile)
+    if not args.tables_only and (args.overwrite or not out.exists() or not any(out.iterdir())):
         fresh_dir(out)
     try:
-        path = run_tables(args.seeds, args.workers, out)
+        path = run_tables(sweep, args.workers, out, tables=tables, run=not args.tables_only)
         if earlier is not None:
             from scenarios.table_compare import compare_md
 

@@ -106,6 +106,13 @@ def _add_list(sub) -> None:
     ls.set_defaults(handler="list")
 
 
+def _seeds_of(text: str) -> tuple[str, int]:
+    name, sep, count = text.partition("=")
+    if not sep or not name or not count.isdigit() or not 1 <= int(count) <= 100:
+        raise argparse.ArgumentTypeError(f"'{text}': expected SCENARIO=N with N from 1 to 100")
+    return name, int(count)
+
+
 def _add_tables(sub) -> None:
     tb = sub.add_parser("tables", help="run the catalog over seeds and write the paper's Tables I-III")
     tb.add_argument("--seeds", type=_number(int, 1, 100), default=3)
@@ -114,6 +121,15 @@ def _add_tables(sub) -> None:
     tb.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
     tb.add_argument("--compare", default=None, metavar="TABLES_JSON",
                     help="also compare every cell with an earlier sweep's tables.json (compare.md in --out)")
+    tb.add_argument("--profile", default=None, metavar="NAME_OR_PATH",
+                    help="the selection profile of every run (scenarios/selection: paper, lite0-sim; default: "
+                         "each scenario's own)")
+    tb.add_argument("--seeds-of", action="append", default=[], type=_seeds_of, metavar="SCENARIO=N",
+                    help="another seed count for one scenario, e.g. forest2_to_hill2=5 (repeatable)")
+    tb.add_argument("--tables-only", action="store_true",
+                    help="run nothing: write the tables of the runs in --out so far (a sweep under way)")
+    tb.add_argument("--ensemble", action="store_true",
+                    help="add the model-selection scenarios' table (out and back, a new biome, fog)")
     tb.set_defaults(handler="tables")
 
 

@@ -25,6 +25,9 @@ class Method:
     """Shown as a column of the report's sample frames."""
     trains_heads: bool = False
     """Trains decoder heads online (what the loop benchmark sets against the machine's arithmetic)."""
+    each_start: bool = False
+    """Adapts one head without model selection: with several pretrained heads it runs from each and its
+    figures are their mean (the paper's protocol for such methods, Sec. V-C; scenario ``ablation_starts``)."""
 
     @property
     def reference(self) -> bool:
@@ -54,7 +57,7 @@ def _adaptive_svm(sc, cache, cfg, heads):
 METHODS: dict[str, Method] = {
     "alter": Method("ALTER", "C0", _alter(), alter_family=True, in_samples=True, trains_heads=True),
     "alter_no_ms": Method("ALTER w/o model selection", "C1", _alter(model_selection=False), alter_family=True,
-                          trains_heads=True),
+                          trains_heads=True, each_start=True),
     "alter_no_adapt": Method("ALTER w/o adaptation", "C2", _alter(adapt=False), alter_family=True),
     "lidar_only": Method("LiDAR-only", "C3", _lidar_only, in_samples=True),
     "adaptive_svm": Method("Adaptive SVM", "C4", _adaptive_svm),
@@ -64,6 +67,19 @@ ALTER_FAMILY = tuple(n for n, m in METHODS.items() if m.alter_family)
 REFERENCES = tuple(n for n, m in METHODS.items() if m.reference)
 LABELS = {n: m.display for n, m in METHODS.items()}
 COLOURS = {n: m.colour for n, m in METHODS.items()}
+
+
+START = "@start"
+"""Joins a method and the pretrained head it starts from: ``alter_no_ms@start1`` is a second run of it."""
+
+
+def start_run(method: str, head: int) -> str:
+    """The name under which ``method`` runs from pretrained head ``head`` (head 0 keeps the method's name)."""
+    return method if head == 0 else f"{method}{START}{head}"
+
+
+def is_start_run(name: str) -> bool:
+    return START in name
 
 
 def online(methods: list[str]) -> list[str]:

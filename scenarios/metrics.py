@@ -142,10 +142,14 @@ def frame_miou(filled: np.ndarray, truth: FrameTruth) -> float | None:
 class Scorer:
     """Scores every method's prediction of an evaluated frame against its truth."""
 
-    def __init__(self, methods: list[str], reference: tuple[str, ...] = REFERENCES) -> None:
-        self.methods = list(methods)
+    def __init__(self, methods: list[str], reference: tuple[str, ...] = REFERENCES,
+                 shadows: tuple[str, ...] = ()) -> None:
+        """``shadows``: further runs of a method (from another starting head) scored on the pixels the
+        compared methods share, without narrowing them (mIoU-10's pixels stay those of the methods listed)."""
+        self.methods = list(methods) + list(shadows)
+        self.reference = reference
         self.compared = [m for m in methods if m not in reference]
-        self.scores = {m: MethodScore() for m in methods}
+        self.scores = {m: MethodScore() for m in self.methods}
 
     def add(self, truth: FrameTruth, costs: dict[str, np.ndarray], in_f15: bool,
             sources: dict[str, str] | None = None, filled: dict[str, np.ndarray] | None = None) -> None:
@@ -166,7 +170,7 @@ class Scorer:
             s = self.scores[m]
             s.frames += 1
             s.lidar_frames += int(sources is not None and sources.get(m) == "lidar")
-            m10 = common if m in self.compared else valid & (rng > 10.0) & (cls[m] != NONE)
+            m10 = common if m not in self.reference else valid & (rng > 10.0) & (cls[m] != NONE)
             s.m10.add(t_cls[m10], cls[m][m10])
             dense = classes(filled[m] if filled is not None and m in filled else fill_sparse(c))
             s.mh.add(t_cls[valid], dense[valid])

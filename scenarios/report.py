@@ -36,7 +36,20 @@ def table_md(sc: Scenario, metrics: dict) -> str:
         rows.append(f"| {LABELS[m]} | {_fmt(r['miou_10'])} | {_fmt(r['miou_h'])} | {_fmt(r['miou_10_f15'])} | "
                     f"{_fmt(r['miou_h_f15'])} | {_fmt(r.get('miou_h_after_f15'))} | "
                     f"{_fmt(r['lidar_fallback_fraction'])} | {_fmt(r.get('time_to_first_usable_head_s'))} |")
-    return "\n".join(rows)
+    return "\n".join(rows) + start_lines(sc, metrics)
+
+
+def start_lines(sc: Scenario, metrics: dict) -> str:
+    """For a method run from each pretrained head: that its row is their mean, and each run's figures."""
+    lines = []
+    for m in sc.methods:
+        runs = metrics["methods"][m].get("starts")
+        if runs:
+            each = "; ".join(f"from head {k}: mIoU-H {_fmt(r['miou_h'])}, F15 {_fmt(r['miou_h_f15'])}"
+                             for k, r in enumerate(runs))
+            lines.append(f"- {LABELS[m]}: the mean of its runs from each pretrained head ({each}); the plots "
+                         f"show its run from head 0.")
+    return "\n\n" + "\n".join(lines) if lines else ""
 
 
 def fault_table(sc: Scenario, metrics: dict) -> str:

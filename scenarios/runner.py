@@ -24,11 +24,12 @@ from alter.model.ensemble import EnsembleConfig
 from alter.model.frame_cache import FrameCache, ModelInput
 from alter.model.trainer import TrainConfig
 from scenarios.closed_loop import FrameRecord, run_drive
-from scenarios.methods import ALTER_FAMILY, METHODS, online
+from scenarios.methods import ALTER_FAMILY, METHODS, is_start_run, online, start_run
 from scenarios.metrics import Scorer, fill_each, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.returns import returns
 from scenarios.schema import Scenario
+from scenarios.starts import average_starts
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
 from sim.output_dir import write_atomically
 
@@ -43,6 +44,7 @@ def learner_config(sc: Scenario) -> LearnerConfig:
                                            precision=t.precision, batch_frames=t.batch_frames),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
                          inference_window_s=sel.inference_window_s, straddle=sel.straddle, serve=sel.serve,
+                         lidar_beyond=sel.lidar_beyond,
                          model_selection=sel.model_selection,
                          lidar_fallback=sel.lidar_fallback, seed=sc.seed)
 
@@ -57,11 +59,18 @@ def pretrain_config(sc: Scenario) -> LearnerConfig:
 
 
 def build_learners(sc: Scenario, cache: FrameCache, log=print, progress: bool = True) -> dict:
-    """One learner per online method of the scenario (``scenarios/methods.py``; the labels need none)."""
+    """One learner per online method of the scenario (``scenarios/methods.py``; the labels need none), and
+    one per further pretrained head for a method run from each (named by ``start_run``)."""
     cfg = learner_config(sc)
     heads = (pretrained_heads(sc.pretrained, cache, pretrain_config(sc), log, progress, label_config_for(sc))
              if sc.pretrained else None)
-    return {m: METHODS[m].make(sc, cache, cfg, heads) for m in online(sc.methods)}
+    learners = {}
+    for m in online(sc.methods):
+        if METHODS[m].each_start and heads and len(heads) > 1 and sc.ablation_starts == "each":
+            learners |= {start_run(m, k): METHODS[m].make(sc, cache, cfg, [h]) for k, h in enumerate(heads)}
+        else:
+            learners[m] = METHODS[m].make(sc, cache, cfg, heads)
+    return learners
 
 
 @dataclass
@@ -77,9 +86,10 @@ class Timeline:
 class RunScoring:
     """Scores frames as they come (and the labels when they arrive), keeps the timeline and samples."""
 
-    def __init__(self, sc: Scenario, n_samples: int = 4) -> None:
+    def __init__(self, sc: Scenario, n_samples: int = 4, shadows: tuple[str, ...] = ()) -> None:
+        """``shadows``: the start runs beside the scenario's methods (scored, not plotted)."""
         self.sc = sc
-        self.scorer = Scorer(list(sc.methods))
+        self.scorer = Scorer(list(sc.methods), shadows=shadows)
         self.timeline = Timeline()
         self.entry: dict[int, float] = {}
         self.light_changes = [e.at_s for e in sc.light_events()]
@@ -91,8 +101,9 @@ class RunScoring:
         self.sample_times = self._sample_times(n_samples)
         self.first_head: dict[str, float | None] = {m: None for m in sc.methods if m in ALTER_FAMILY}
         handed = online(sc.methods)
-        self.fault_scores = [{"during": Scorer(handed), "after_15s": Scorer(handed)} for _ in sc.faults]
-        self.rest = Scorer(handed)
+        self.fault_scores = [{"during": Scorer(handed, shadows=shadows), "after_15s": Scorer(handed, shadows=shadows)}
+                             for _ in sc.faults]
+        self.rest = Scorer(handed, shadows=shadows)
 
     def _sample_times(self, n: int) -> list[float]:
         w = self.sc.evaluation
@@ -110,6 +121,8 @@ class RunScoring:
         tl.segment.append(f.segment)
         filled = fill_each({m: p.cost for m, p in f.predictions.items()})
         for m, p in f.predictions.items():
+            if is_start_run(m):
+                continue
             tl.miou.setdefault(m, []).append(frame_miou(filled[m], f.truth))
             if m in self.first_head:
                 tl.source.setdefault(m, []).append(p.source)
@@ -127,7 +140,7 @@ class RunScoring:
             self.samples.append({"t": t, "image": f.image.image[:rows], "truth": f.truth.traversability[:rows],
                                  "costs": {m: p.cost for m, p in f.predictions.items()},
                                  "sources": {m: p.source for m, p in f.predictions.items()},
-                                 "miou": {m: tl.miou[m][-1] for m in f.predictions}})
+                                 "miou": {m: v[-1] for m, v in tl.miou.items()}})
         if self.label_methods:
             self.pending[t] = (f.truth, in_f15)
 
@@ -151,10 +164,10 @@ class RunScoring:
         def brief(scorer: Scorer) -> dict:
             return {m: {k: v for k, v in s.items() if k in keep} for m, s in scorer.summary().items()}
 
-        return {"windows": [{**f.spec(), **{ph: brief(sc) for ph, sc in scores.items()},
+        return {"windows": [{**f.spec(), **{ph: average_starts(brief(sc)) for ph, sc in scores.items()},
                              "switches": self.switches(f.start_s, f.end_s)}
                             for f, scores in zip(self.sc.faults, self.fault_scores, strict=True)],
-                "rest": brief(self.rest)}
+                "rest": average_starts(brief(self.rest))}
 
     def switches(self, start_s: float, end_s: float) -> dict[str, dict]:
         """Per ALTER-family method: the camera frame of the fault (1 = its first) that LiDAR first served
@@ -194,7 +207,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
     log = tqdm.write if progress else (lambda s: None)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     learners = build_learners(sc, cache, log, progress)
-    scoring = RunScoring(sc)
+    scoring = RunScoring(sc, shadows=tuple(m for m in learners if is_start_run(m)))
     bar = tqdm(total=round(sc.seconds, 1), unit="sim s", disable=not progress, desc=sc.name,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}] {postfix}")
     world = world_for(sc)
@@ -218,7 +231,7 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
                "sim_s": round(sim_s, 2), "wall_s": round(wall, 1),
                "realtime_factor": round(sim_s / max(drive_wall, 1e-9), 3), "machine": platform.machine(),
                "arithmetic": arithmetic(sc.training.precision, cache.device),
-               "code": code_fingerprint(RUN_CODE)[:16], "methods": scoring.scorer.summary()}
+               "code": code_fingerprint(RUN_CODE)[:16], "methods": average_starts(scoring.scorer.summary())}
     if sc.faults:
         metrics["faults"] = scoring.fault_summary()
     for m, t in scoring.first_head.items():

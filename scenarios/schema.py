@@ -149,6 +149,9 @@ class Selection(Strict):
     serve: Literal["nearest", "latest"] = "nearest"
     """Which head inference serves: the nearest to the recent frames (the paper's) or, as an ablation that
     ignores the distances, the head published last (still subject to cd_lidar and the usability check)."""
+    lidar_beyond: Literal["cd_lidar", "cd_new"] = "cd_lidar"
+    """Past which distance from the recent frames to the nearest head inference serves LiDAR: cd_lidar (the
+    paper's) or cd_new (a new environment, where training makes a new head, is LiDAR's until it serves)."""
     model_selection: bool = True
     """False: ALTER trains and serves one head (what ``alter_no_ms`` runs), for every ALTER method."""
     lidar_fallback: bool = True
@@ -191,6 +194,9 @@ class Scenario(Strict):
     """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
     training: Training = Training()
     selection: Selection = Selection()
+    ablation_starts: Literal["each", "first"] = "each"
+    """With several pretrained heads, ALTER w/o model selection runs from each and scores their mean (the
+    paper's protocol), or from the first only (half the training: CI-sized scenarios)."""
     labels: Labelling = Labelling()
     light: list[dict] = Field([], max_length=MAX_LIGHT_EVENTS)
     """Light and weather events (sim/world/lighting.py): ``{at_s, ramp_s, preset}`` and/or sky fields; none:

@@ -1,6 +1,7 @@
 """``alter-sim tables``: the catalog over K seeds on W local processes, then the paper's Tables I-III with the
-mean and standard deviation over seeds. Every run lands atomically in its own directory and a run whose
-``metrics.json`` exists is never redone, so an interrupted sweep resumes where it stopped."""
+mean, standard deviation and 95% interval over seeds, and the paper's orderings marked where the intervals
+separate. Every run lands atomically in its own directory and a run whose ``metrics.json`` exists is never
+redone, so an interrupted sweep resumes where it stopped."""
 
 from __future__ import annotations
 
@@ -9,11 +10,13 @@ import multiprocessing
 import os
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
-from scenarios.methods import LABELS
+from scenarios.methods import LABELS, REFERENCES
 from scenarios.schema import load_scenario
 
 TABLES = {
@@ -24,15 +27,51 @@ TABLES = {
     "Table III: camera dropout (View Drop)":
         (("forest2_dropout", "hill2_dropout"), ("miou_10", "miou_h", "lidar_fallback_fraction")),
 }
+ENSEMBLE_TABLE = {
+    "Ensemble at work: out and back, a biome seen for the first time, fog rolling in (not in the paper)":
+        (("forest_hill_forest", "forest_desert_forest", "forest2_fog"), ("miou_h", "miou_h_f15", "miou_h_after_f15")),
+}
+"""``--ensemble``: the catalog's model-selection scenarios, beside the paper's three."""
 METRIC_NAMES = {"miou_10": "mIoU-10", "miou_h": "mIoU-H", "miou_10_f15": "mIoU-10 F15", "miou_h_f15": "mIoU-H F15",
-                "lidar_fallback_fraction": "LiDAR share"}
+                "miou_h_after_f15": "mIoU-H after F15", "lidar_fallback_fraction": "LiDAR share"}
+UNRANKED = ("lidar_fallback_fraction",)
+"""Metrics where neither direction is better: no ordering is marked."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """What a sweep runs, kept in its ``sweep.json`` so that a resumed sweep runs the same thing."""
+
+    seeds: int = 3
+    seeds_of: dict[str, int] = field(default_factory=dict)
+    """More (or fewer) seeds for the named scenarios (file stems), e.g. the shifts' 5."""
+    profile: str | None = None
+    """The selection profile of every run (a name in ``scenarios/selection`` or a path); None: each
+    scenario's own."""
+
+    def seeds_for(self, name: str) -> int:
+        return self.seeds_of.get(Path(name).stem, self.seeds)
+
+    def overrides(self) -> dict | None:
+        return None if self.profile is None else {"selection": {"profile": self.profile}}
+
+    def check_resumes(self, out: Path) -> None:
+        """Refuse to add runs to a sweep made with another profile (its runs would mix two settings)."""
+        path = out / "sweep.json"
+        if path.is_file():
+            before = json.loads(path.read_text()).get("profile")
+            if before != self.profile:
+                raise ValueError(f"--profile {self.profile or '(each scenario its own)'}: the runs in {out} were "
+                                 f"made with profile {before or '(each scenario its own)'}; use another --out")
+        out.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
 
 
 def _threads(workers: int) -> int:
     return max(1, (os.cpu_count() or 2) // workers)
 
 
-def _run_one(name: str, seed: int, out: str, threads: int) -> str:
+def _run_one(name: str, seed: int, out: str, threads: int, overrides: dict | None) -> str:
     import torch
 
     from scenarios.blas_threads import single_threaded_blas
@@ -40,12 +79,12 @@ def _run_one(name: str, seed: int, out: str, threads: int) -> str:
 
     torch.set_num_threads(threads)
     single_threaded_blas()
-    sc = load_scenario(name, seed=seed)
+    sc = load_scenario(name, seed=seed, overrides=overrides)
     run_scenario(sc, Path(out), name, progress=False)
     return out
 
 
-def _heads_one(names: tuple[str, ...], threads: int, like: str) -> str:
+def _heads_one(names: tuple[str, ...], threads: int, like: str, overrides: dict | None) -> str:
     import torch
 
     from alter.model.encoder import FrozenEncoder
@@ -56,58 +95,133 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str) -> str:
 
     torch.set_num_threads(threads)
     single_threaded_blas()
-    sc = load_scenario(like)
+    sc = load_scenario(like, overrides=overrides)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     pretrained_heads(list(names), cache, pretrain_config(sc), log=lambda s: None, show_progress=False)
     return "+".join(names)
 
 
-def run_tables(seeds: int, workers: int, out: Path, log=print, tables: dict | None = None) -> Path:
+def run_tables(sweep: Sweep, workers: int, out: Path, log=print, tables: dict | None = None,
+               run: bool = True) -> Path:
     """Run what is missing, then write ``tables.md`` and ``tables.json`` in ``out``. ``tables`` maps a
-    title to (scenario names or paths, metric keys); the paper's three by default."""
+    title to (scenario names or paths, metric keys); the paper's three by default. ``run=False`` writes
+    the tables of the runs done so far (a sweep still under way), saying how many are missing."""
     tables = TABLES if tables is None else tables
+    over = sweep.overrides()
     names = sorted({n for scen, _ in tables.values() for n in scen})
-    todo = [(n, s, out / "runs" / f"{Path(n).stem}-seed{s}") for n in names for s in range(seeds)]
+    for n in names:
+        load_scenario(n, overrides=over)  # a profile that does not fit a scenario fails before anything runs
+    sweep.check_resumes(out)
+    # seed by seed: an interrupted sweep has every scenario at the same number of seeds, give or take one
+    todo = [(n, s, out / "runs" / f"{Path(n).stem}-seed{s}") for s in range(max(map(sweep.seeds_for, names)))
+            for n in names if s < sweep.seeds_for(n)]
     missing = [t for t in todo if not (t[2] / "metrics.json").is_file()]
     log(f"tables: {len(todo) - len(missing)} of {len(todo)} runs done already, {len(missing)} to run on {workers} "
-        f"process(es)")
+        f"process(es)" if run else f"tables: {len(todo) - len(missing)} of {len(todo)} runs done; tables of those")
+    if run and missing:
+        _run_missing(missing, workers, over, log)
+    return write_tables(todo, out, tables)
+
+
+def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict | None, log) -> None:
     threads = _threads(workers)
     # spawn, not fork: a forked child of a process whose torch / Open3D thread pools are running can deadlock
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        heads = {tuple(load_scenario(n).pretrained): n for n, _, _ in missing if load_scenario(n).pretrained}
-        for f in as_completed([pool.submit(_heads_one, k, threads, v) for k, v in heads.items()]):
+        heads = {_heads_key(load_scenario(n, overrides=over)): n for n, _, _ in missing
+                 if load_scenario(n).pretrained}
+        for f in as_completed([pool.submit(_heads_one, k, threads, v, over) for k, v in heads.items()]):
             log(f"tables: pretrained heads ready: {f.result()}")
-        futures = {pool.submit(_run_one, n, s, str(d), threads): (n, s) for n, s, d in missing}
+        futures = {pool.submit(_run_one, n, s, str(d), threads, over): (n, s) for n, s, d in missing}
         for i, f in enumerate(as_completed(futures), 1):
             f.result()
             log(f"tables: [{i}/{len(missing)}] {futures[f][0]} seed {futures[f][1]} done")
-    return write_tables(todo, out, tables)
+
+
+def _heads_key(sc) -> tuple:
+    """What makes two scenarios' pretrained heads the same (built once, before the runs that share them)."""
+    return tuple(sc.pretrained), sc.selection.cd_new, sc.selection.cd_lidar, sc.camera.width, sc.camera.height
+
+
+def interval(vals: list[float]) -> tuple[float, float] | None:
+    """The 95% interval of the mean over seeds (Student's t); None below two seeds."""
+    if len(vals) < 2:
+        return None
+    half = stats.t.ppf(0.975, len(vals) - 1) * np.std(vals, ddof=1) / np.sqrt(len(vals))
+    return float(np.mean(vals) - half), float(np.mean(vals) + half)
+
+
+def ordering_mark(alter: list[float], other: list[float]) -> str:
+    """The paper's ordering (ALTER above the other method) where the 95% intervals separate: '▲' it holds,
+    '▼' reversed; '' where they overlap, or with fewer than two seeds."""
+    a, o = interval(alter), interval(other)
+    if a is None or o is None:
+        return ""
+    return "▲" if a[0] > o[1] else "▼" if a[1] < o[0] else ""
+
+
+def _cell(vals: list[float], mark: str) -> str:
+    if not vals:
+        return "-"
+    ci = interval(vals)
+    span = f" [{ci[0]:.3f}, {ci[1]:.3f}]" if ci is not None else ""
+    return f"{np.mean(vals):.3f} ± {np.std(vals):.3f}{span}{' ' + mark if mark else ''}"
+
+
+def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, data: dict) -> list[str]:
+    ran = [s for s in scenarios if results.get(s)]
+    if not ran:
+        return [f"## {title}", "", "No runs yet.", ""]
+    methods = results[ran[0]][0]["scenario"]["methods"]
+    seeds = sorted({len(results.get(s, [])) for s in scenarios})
+    head = " | ".join(f"{Path(s).stem} {METRIC_NAMES[m]}" for s in scenarios for m in metrics)
+    lines = [f"## {title}", "", f"Seeds: {' / '.join(map(str, seeds))}.", "",
+             f"| Method | {head} |", "|---|" + "---|" * (len(scenarios) * len(metrics))]
+
+    def values(method: str, s: str, m: str) -> list[float]:
+        return [r["methods"][method][m] for r in results.get(s, []) if r["methods"][method].get(m) is not None]
+
+    for method in methods:
+        cells = []
+        for s in scenarios:
+            for m in metrics:
+                vals = values(method, s, m)
+                data.setdefault(title, {}).setdefault(method, {})[f"{s}.{m}"] = vals
+                ranked = method not in ("alter", *REFERENCES) and m not in UNRANKED and "alter" in methods
+                cells.append(_cell(vals, ordering_mark(values("alter", s, m), vals) if ranked else ""))
+        lines.append(f"| {LABELS[method]} | " + " | ".join(cells) + " |")
+    return lines + ["", ORDERING_LEGEND, ""]
+
+
+ORDERING_LEGEND = ("Cells: mean ± standard deviation [95% interval of the mean, Student's t]. ▲: ALTER's interval "
+                   "lies above this method's (the paper's ordering holds, separated); ▼: below it (reversed, "
+                   "separated); no mark: the intervals overlap.")
 
 
 def write_tables(todo: list[tuple[str, int, Path]], out: Path, tables: dict) -> Path:
     results: dict[str, list[dict]] = {}
-    for name, _, d in todo:
+    done = [(name, d) for name, _, d in todo if (d / "metrics.json").is_file()]
+    for name, d in done:
         results.setdefault(name, []).append(json.loads((d / "metrics.json").read_text()))
-    lines, data = [], {}
+    lines: list[str] = []
+    data: dict = {}
     for title, (scenarios, metrics) in tables.items():
-        methods = results[scenarios[0]][0]["scenario"]["methods"]
-        head = " | ".join(f"{Path(s).stem} {METRIC_NAMES[m]}" for s in scenarios for m in metrics)
-        lines += [f"## {title}", "", f"| Method | {head} |", "|---|" + "---|" * (len(scenarios) * len(metrics))]
-        for method in methods:
-            cells = []
-            for s in scenarios:
-                for m in metrics:
-                    vals = [r["methods"][method][m] for r in results[s] if r["methods"][method][m] is not None]
-                    data.setdefault(title, {}).setdefault(method, {})[f"{s}.{m}"] = vals
-                    cells.append(f"{np.mean(vals):.3f} ± {np.std(vals):.3f}" if vals else "-")
-            lines.append(f"| {LABELS[method]} | " + " | ".join(cells) + " |")
-        lines.append("")
-    seeds = len(next(iter(results.values())))
-    text = (f"# ALTER in simulation: Tables I-III\n\nMean ± standard deviation over {seeds} seed(s). "
-            f"{provenance([r for runs in results.values() for r in runs])}\n\n" + "\n".join(lines))
+        lines += _table_lines(title, scenarios, metrics, results, data)
+    runs = [r for rs in results.values() for r in rs]
+    partial = (f" **Partial: {len(done)} of {len(todo)} runs done; the sweep is still under way.**"
+               if len(done) < len(todo) else "")
+    text = (f"# ALTER in simulation: Tables I-III\n\nOver seeds, per table below. {provenance(runs)} "
+            f"{selection_used(runs) if runs else ''}{partial}\n\n" + "\n".join(lines))
     (out / "tables.md").write_text(text)
     (out / "tables.json").write_text(json.dumps(data, indent=2) + "\n")
     return out / "tables.md"
+
+
+def selection_used(runs: list[dict]) -> str:
+    """The model-selection thresholds the runs used (a sweep may set one profile for all)."""
+    used = Counter((r["scenario"]["selection"].get("profile") or "paper defaults", r["scenario"]["selection"]["cd_new"],
+                    r["scenario"]["selection"]["cd_lidar"]) for r in runs)
+    return "Model selection: " + "; ".join(f"{p} (CD_new {a:g}, CD_LiDAR {b:g}; {n} runs)"
+                                           for (p, a, b), n in sorted(used.items())) + "."
 
 
 def provenance(runs: list[dict]) -> str:

@@ -73,3 +73,17 @@ def test_serving_the_latest_head_ignores_which_head_lies_nearest():
     black = torch.zeros(3, 1280)
     black[:, 0] = 1.0
     assert ens.for_inference(black, 4.0, serve="latest") is None
+
+
+def test_lidar_beyond_cd_new_leaves_an_environment_no_head_knows_to_lidar():
+    """Past CD_new from every head (training would make a new head there) the variant serves LiDAR; between
+    CD_new and CD_LiDAR the paper's rule serves the nearest head."""
+    forest = _scene(1)
+    ens = Ensemble(EnsembleConfig(cd_new=0.05, cd_lidar=0.9))
+    head = ens.add(UNetDecoder(), bank=forest, usable=True, publish=True)
+    mixed = torch.cat([forest[:2], _scene(2)[:2]])
+    d = cosine_distance(mixed, forest)
+    assert 0.05 < d < 0.9, d
+    assert ens.for_inference(mixed, 1.0) is head
+    assert ens.for_inference(mixed, 2.0, lidar_beyond="cd_new") is None
+    assert ens.for_inference(forest, 3.0, lidar_beyond="cd_new") is head

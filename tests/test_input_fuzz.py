@@ -89,7 +89,8 @@ COMMANDS = {"run": ["SCENARIO"], "preview": ["--biome", "BIOME"], "labels": ["--
 JSON_OUT = ("bench", "distances")  # the commands whose output is a --json file; the rest write to --out
 FLAGS = ["--seconds", "--seed", "--width", "--height", "--hz", "--speed", "--window", "--step", "--every",
          "--seeds", "--workers", "--threads", "--sensor-seed", "--precision", "--cpu", "--inject", "--biome",
-         "--out", "--json", "--overwrite", "--resume", "--quiet", "--bogus"]
+         "--out", "--json", "--overwrite", "--resume", "--quiet", "--profile", "--seeds-of", "--tables-only",
+         "--ensemble", "--bogus"]
 VALUES = st.one_of(st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e30", "1" * 40, "", "forest", "hill",
                                     "TRAP", "/proc/x", "..", "x" * 5000, "3", "0.5", "avx2", "all"]),
                    st.text(max_size=8), st.integers(-10**12, 10**12).map(str), st.floats().map(str))

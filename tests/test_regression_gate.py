@@ -111,3 +111,20 @@ def test_pretraining_on_two_biomes_makes_a_head_for_each(runs):
     heads = pretrained_heads(sc.pretrained, cache, pretrain_config(sc), lambda s: None, False, label_config_for(sc))
     assert len(heads) == 2 and all(h.usable for h in heads), [(h.id, h.usable, len(h.bank)) for h in heads]
     assert cosine_distance(heads[0].bank, heads[1].bank) > sc.selection.cd_new
+
+
+@pytest.mark.slow
+def test_without_model_selection_runs_from_each_pretrained_head(runs, tmp_path):
+    """The paper's protocol for ALTER w/o model selection: one run from each pretrained head (forest, hill),
+    figures their mean, each run's own beside it; the two differ, as they start from different heads."""
+    from scenarios.runner import run_scenario
+    from scenarios.schema import load_scenario
+
+    sc = load_scenario(gate.SELECTION_SCENARIOS[0], overrides={
+        "ablation_starts": "each", "duration_s": 16, "evaluation": [{"start_s": 4, "end_s": 16}],
+        "methods": ["alter_no_ms", "lidar_only"]})
+    m = run_scenario(sc, tmp_path / "run", progress=False)["methods"]["alter_no_ms"]
+    starts = m["starts"]
+    assert len(starts) == 2 and starts[0]["miou_h"] != starts[1]["miou_h"]
+    assert m["miou_h"] == pytest.approx((starts[0]["miou_h"] + starts[1]["miou_h"]) / 2, abs=1e-4)
+    assert "the mean of its runs from each pretrained head" in (tmp_path / "run" / "report.md").read_text()

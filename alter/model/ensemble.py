@@ -120,16 +120,18 @@ class Ensemble:
         return best, False
 
     def for_inference(self, recent_embeddings: torch.Tensor, now: float, fallback: bool = True,
-                      serve: str = "nearest") -> Head | None:
+                      serve: str = "nearest", lidar_beyond: str = "cd_lidar") -> Head | None:
         """The head that should serve (its published version), or None for the LiDAR fallback; without
         ``fallback`` the chosen published head, however far or unusable. ``serve``: "nearest" (the paper's)
-        or "latest" (the head published last, ignoring the distances: an ablation)."""
+        or "latest" (the head published last, ignoring the distances: an ablation). ``lidar_beyond``: the
+        threshold ("cd_lidar", the paper's, or "cd_new") past which the chosen head is too far to serve."""
         live = [h for h in self.heads if h.published is not None]
         if not live:
             return None
         d = {h.id: cosine_distance(recent_embeddings, h.published.bank) for h in live}
         head = self.latest if serve == "latest" and self.latest in live else min(live, key=lambda h: d[h.id])
-        if fallback and not (d[head.id] < self.config.cd_lidar and head.published.usable):
+        limit = self.config.cd_new if lidar_beyond == "cd_new" else self.config.cd_lidar
+        if fallback and not (d[head.id] < limit and head.published.usable):
             return None
         head.last_used = now
         return head

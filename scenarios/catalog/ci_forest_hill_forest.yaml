@@ -19,3 +19,4 @@ evaluation:
 pretrained: [ci_pretrain_forest, ci_pretrain_hill]
 selection: {profile: lite0-sim-256, straddle: new, inference_window_s: 1.0}
 methods: [alter, alter_no_ms, alter_no_adapt, lidar_only, ssl_labels]
+ablation_starts: first  # CI-sized: w/o model selection from the forest head only (the catalog runs it from each)
