@@ -92,12 +92,13 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str, overrides: dict 
     from scenarios.blas_threads import single_threaded_blas
     from scenarios.pretrained import pretrained_heads
     from scenarios.runner import pretrain_config
+    from scenarios.world_setup import label_config_for
 
     torch.set_num_threads(threads)
     single_threaded_blas()
     sc = load_scenario(like, overrides=overrides)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
-    pretrained_heads(list(names), cache, pretrain_config(sc), log=lambda s: None, show_progress=False)
+    pretrained_heads(list(names), cache, pretrain_config(sc), lambda s: None, False, label_config_for(sc))
     return "+".join(names)
 
 
@@ -129,7 +130,7 @@ def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict 
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         heads = {_heads_key(load_scenario(n, overrides=over)): n for n, _, _ in missing
                  if load_scenario(n).pretrained}
-        for f in as_completed([pool.submit(_heads_one, k, threads, v, over) for k, v in heads.items()]):
+        for f in as_completed([pool.submit(_heads_one, k[0], threads, v, over) for k, v in heads.items()]):
             log(f"tables: pretrained heads ready: {f.result()}")
         futures = {pool.submit(_run_one, n, s, str(d), threads, over): (n, s) for n, s, d in missing}
         for i, f in enumerate(as_completed(futures), 1):
