@@ -185,17 +185,20 @@ def _tables(args: argparse.Namespace) -> int:
     earlier = Path(args.compare) if args.compare is not None else None
     if earlier is not None and not earlier.is_file():
         raise ValueError(f"--compare {earlier}: no such tables.json")
-    from scenarios.tables import ENSEMBLE_TABLE, TABLES, Sweep, run_tables
+    from scenarios.tables import ENSEMBLE_TABLE, TABLES, Sweep, resume_sweep, run_tables, table_scenarios
 
     if args.profile is not None:
         from scenarios.selection_profile import load_profile
 
         load_profile(args.profile)  # a bad name fails before anything runs
     tables = {**TABLES, **ENSEMBLE_TABLE} if args.ensemble else TABLES
-    unknown = sorted(set(dict(args.seeds_of)) - {Path(n).stem for scen, _ in tables.values() for n in scen})
+    unknown = sorted(set(dict(args.seeds_of)) - {Path(n).stem for n in table_scenarios(tables)})
     if unknown:
         raise ValueError(f"--seeds-of {', '.join(unknown)}: not a scenario of these tables")
-    sweep = Sweep(args.seeds, dict(args.seeds_of), args.profile)
+    continued = (args.resume or args.tables_only) and not args.overwrite and out.is_dir()
+    sweep = (resume_sweep(out, args.seeds, dict(args.seeds_of), args.profile) if continued
+             else Sweep(args.seeds or 3, dict(args.seeds_of), args.profile))
+    sweep.validate(table_scenarios(tables))  # before anything is written
     if not args.tables_only and (args.overwrite or not out.exists() or not any(out.iterdir())):
         fresh_dir(out)
     try:

@@ -115,7 +115,8 @@ def _seeds_of(text: str) -> tuple[str, int]:
 
 def _add_tables(sub) -> None:
     tb = sub.add_parser("tables", help="run the catalog over seeds and write the paper's Tables I-III")
-    tb.add_argument("--seeds", type=_number(int, 1, 100), default=3)
+    tb.add_argument("--seeds", type=_number(int, 1, 100), default=None,
+                    help="seeds per scenario (default 3, or the resumed sweep's)")
     tb.add_argument("--workers", type=_number(int, 1, 64), default=1, help="local processes")
     _outputs(tb, "out/tables", "output directory (its runs/ are kept: see --resume)")
     tb.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")

@@ -47,8 +47,8 @@ def start_lines(sc: Scenario, metrics: dict) -> str:
         if runs:
             each = "; ".join(f"from head {k}: mIoU-H {_fmt(r['miou_h'])}, F15 {_fmt(r['miou_h_f15'])}"
                              for k, r in enumerate(runs))
-            lines.append(f"- {LABELS[m]}: the mean of its runs from each pretrained head ({each}); the plots "
-                         f"show its run from head 0.")
+            lines.append(f"- {LABELS[m]}: the mean of its runs from each pretrained head ({each}); the plots, "
+                         f"its heads, cycles and returns are those of its run from head 0.")
     return "\n\n" + "\n".join(lines) if lines else ""
 
 

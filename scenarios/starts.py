@@ -31,7 +31,9 @@ def _mean(runs: list[Any]) -> Any:
     first = runs[0]
     if isinstance(first, dict):
         return {k: _mean([r.get(k) for r in runs]) for k in first}
+    if all(r == first for r in runs):  # the same in every run (a frame count, a name): kept as it is
+        return first
     numbers = [r for r in runs if isinstance(r, int | float) and not isinstance(r, bool)]
     if not numbers:
-        return first if all(r == first for r in runs) else None
+        return None
     return round(float(np.mean(numbers)), 4)

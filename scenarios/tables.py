@@ -55,16 +55,57 @@ class Sweep:
     def overrides(self) -> dict | None:
         return None if self.profile is None else {"selection": {"profile": self.profile}}
 
-    def check_resumes(self, out: Path) -> None:
-        """Refuse to add runs to a sweep made with another profile (its runs would mix two settings)."""
-        path = out / "sweep.json"
-        if path.is_file():
-            before = json.loads(path.read_text()).get("profile")
-            if before != self.profile:
-                raise ValueError(f"--profile {self.profile or '(each scenario its own)'}: the runs in {out} were "
-                                 f"made with profile {before or '(each scenario its own)'}; use another --out")
+    def validate(self, names: list[str]) -> None:
+        """Every scenario loads under this sweep's profile (one that does not fit a camera fails here)."""
+        for n in names:
+            load_scenario(n, overrides=self.overrides())
+
+    def record(self, out: Path) -> None:
+        """Write ``sweep.json``; refuse a sweep whose profile differs from the runs already in ``out``."""
+        _refuse_other_profile(out, self.profile)
         out.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
+        (out / "sweep.json").write_text(json.dumps(asdict(self), indent=2) + "\n")
+
+
+def _profile_name(profile: str | None) -> str:
+    return profile or "(each scenario its own)"
+
+
+def recorded_sweep(out: Path) -> Sweep | None:
+    path = out / "sweep.json"
+    if not path.is_file():
+        return None
+    raw = json.loads(path.read_text())
+    return Sweep(int(raw["seeds"]), {k: int(v) for k, v in raw["seeds_of"].items()}, raw["profile"])
+
+
+def _refuse_other_profile(out: Path, profile: str | None) -> None:
+    """The runs in ``out`` were made under another profile: ``sweep.json`` says so, or, in a sweep from before
+    it was written, a run that names another profile (or none) while one is asked for."""
+    before = recorded_sweep(out)
+    if before is not None:
+        clash, other = before.profile != profile, before.profile
+    elif profile is None:
+        clash, other = False, None
+    else:
+        named = {json.loads(m.read_text())["scenario"]["selection"].get("profile")
+                 for m in (out / "runs").glob("*/metrics.json")} - {profile}
+        clash, other = bool(named), next(iter(sorted(named, key=str)), None)
+    if clash:
+        raise ValueError(f"--profile {_profile_name(profile)}: the runs in {out} were made with profile "
+                         f"{_profile_name(other)}; use another --out")
+
+
+def resume_sweep(out: Path, seeds: int | None, seeds_of: dict[str, int], profile: str | None) -> Sweep:
+    """The sweep a ``--resume`` or ``--tables-only`` continues: the recorded one, with a seed count given here
+    taking its place and ``seeds_of`` laid over its own; a different profile is refused."""
+    before = recorded_sweep(out)
+    if before is None:
+        _refuse_other_profile(out, profile)
+        return Sweep(seeds or 3, seeds_of, profile)
+    if profile is not None and profile != before.profile:
+        _refuse_other_profile(out, profile)
+    return Sweep(seeds or before.seeds, {**before.seeds_of, **seeds_of}, before.profile)
 
 
 def _threads(workers: int) -> int:
@@ -84,7 +125,7 @@ def _run_one(name: str, seed: int, out: str, threads: int, overrides: dict | Non
     return out
 
 
-def _heads_one(names: tuple[str, ...], threads: int, like: str, overrides: dict | None) -> str:
+def _heads_one(names: tuple[str, ...], threads: int, like: str, seed: int, overrides: dict | None) -> str:
     import torch
 
     from alter.model.encoder import FrozenEncoder
@@ -96,10 +137,10 @@ def _heads_one(names: tuple[str, ...], threads: int, like: str, overrides: dict 
 
     torch.set_num_threads(threads)
     single_threaded_blas()
-    sc = load_scenario(like, overrides=overrides)
+    sc = load_scenario(like, seed=seed, overrides=overrides)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     pretrained_heads(list(names), cache, pretrain_config(sc), lambda s: None, False, label_config_for(sc))
-    return "+".join(names)
+    return f"{'+'.join(names)} (seed {seed})"
 
 
 def run_tables(sweep: Sweep, workers: int, out: Path, log=print, tables: dict | None = None,
@@ -109,10 +150,10 @@ def run_tables(sweep: Sweep, workers: int, out: Path, log=print, tables: dict | 
     the tables of the runs done so far (a sweep still under way), saying how many are missing."""
     tables = TABLES if tables is None else tables
     over = sweep.overrides()
-    names = sorted({n for scen, _ in tables.values() for n in scen})
-    for n in names:
-        load_scenario(n, overrides=over)  # a profile that does not fit a scenario fails before anything runs
-    sweep.check_resumes(out)
+    names = table_scenarios(tables)
+    sweep.validate(names)  # a profile that does not fit a scenario fails before anything runs
+    if run:
+        sweep.record(out)
     # seed by seed: an interrupted sweep has every scenario at the same number of seeds, give or take one
     todo = [(n, s, out / "runs" / f"{Path(n).stem}-seed{s}") for s in range(max(map(sweep.seeds_for, names)))
             for n in names if s < sweep.seeds_for(n)]
@@ -124,23 +165,33 @@ def run_tables(sweep: Sweep, workers: int, out: Path, log=print, tables: dict | 
     return write_tables(todo, out, tables)
 
 
+def table_scenarios(tables: dict) -> list[str]:
+    return sorted({n for scen, _ in tables.values() for n in scen})
+
+
 def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict | None, log) -> None:
-    threads = _threads(workers)
+    """Seed by seed: that seed's pretrained heads first (each set once, in parallel), then its runs."""
+    threads, done = _threads(workers), 0
     # spawn, not fork: a forked child of a process whose torch / Open3D thread pools are running can deadlock
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        heads = {_heads_key(load_scenario(n, overrides=over)): n for n, _, _ in missing
-                 if load_scenario(n).pretrained}
-        for f in as_completed([pool.submit(_heads_one, k[0], threads, v, over) for k, v in heads.items()]):
-            log(f"tables: pretrained heads ready: {f.result()}")
-        futures = {pool.submit(_run_one, n, s, str(d), threads, over): (n, s) for n, s, d in missing}
-        for i, f in enumerate(as_completed(futures), 1):
-            f.result()
-            log(f"tables: [{i}/{len(missing)}] {futures[f][0]} seed {futures[f][1]} done")
+        for seed in sorted({s for _, s, _ in missing}):
+            wave = [t for t in missing if t[1] == seed]
+            heads = {_heads_key(load_scenario(n, seed=s, overrides=over)): (n, s) for n, s, _ in wave
+                     if load_scenario(n).pretrained}
+            for f in as_completed([pool.submit(_heads_one, k[0], threads, *v, over) for k, v in heads.items()]):
+                log(f"tables: pretrained heads ready: {f.result()}")
+            futures = {pool.submit(_run_one, n, s, str(d), threads, over): (n, s) for n, s, d in wave}
+            for f in as_completed(futures):
+                f.result()
+                done += 1
+                log(f"tables: [{done}/{len(missing)}] {futures[f][0]} seed {futures[f][1]} done")
 
 
 def _heads_key(sc) -> tuple:
-    """What makes two scenarios' pretrained heads the same (built once, before the runs that share them)."""
-    return tuple(sc.pretrained), sc.selection.cd_new, sc.selection.cd_lidar, sc.camera.width, sc.camera.height
+    """What makes two runs' pretrained heads the same (built once, before the runs that share them): the seed
+    too, as it seeds pretraining."""
+    return (tuple(sc.pretrained), sc.seed, sc.selection.cd_new, sc.selection.cd_lidar, sc.camera.width,
+            sc.camera.height)
 
 
 def interval(vals: list[float]) -> tuple[float, float] | None:
@@ -193,7 +244,8 @@ def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, da
     return lines + ["", ORDERING_LEGEND, ""]
 
 
-ORDERING_LEGEND = ("Cells: mean ± standard deviation [95% interval of the mean, Student's t]. ▲: ALTER's interval "
+ORDERING_LEGEND = ("Cells: mean ± standard deviation over seeds (population, ddof 0) [95% interval of the mean, "
+                   "Student's t from the sample standard deviation]. ▲: ALTER's interval "
                    "lies above this method's (the paper's ordering holds, separated); ▼: below it (reversed, "
                    "separated); no mark: the intervals overlap.")
 
@@ -210,8 +262,8 @@ def write_tables(todo: list[tuple[str, int, Path]], out: Path, tables: dict) -> 
     runs = [r for rs in results.values() for r in rs]
     partial = (f" **Partial: {len(done)} of {len(todo)} runs done; the sweep is still under way.**"
                if len(done) < len(todo) else "")
-    text = (f"# ALTER in simulation: Tables I-III\n\nOver seeds, per table below. {provenance(runs)} "
-            f"{selection_used(runs) if runs else ''}{partial}\n\n" + "\n".join(lines))
+    said = f"{provenance(runs)} {selection_used(runs)}" if runs else "No run has finished yet."
+    text = f"# ALTER in simulation: Tables I-III\n\nOver seeds, per table below. {said}{partial}\n\n" + "\n".join(lines)
     (out / "tables.md").write_text(text)
     (out / "tables.json").write_text(json.dumps(data, indent=2) + "\n")
     return out / "tables.md"

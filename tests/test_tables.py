@@ -113,3 +113,51 @@ def test_partial_sweep_writes_the_tables_it_has(tmp_path):
             ("other_table", 0, tmp_path / "runs" / "other_table-seed0")]
     text = write_tables(todo, tmp_path, tables).read_text()
     assert "Partial: 1 of 3 runs done" in text and "No runs yet." in text and "0.500 ± 0.000" in text
+
+
+def _old_sweep(tmp_path, profile=None):
+    """A sweep directory as ``tables`` leaves it (marker and one run), optionally without ``sweep.json``."""
+    import json
+
+    from sim.output_dir import mark
+
+    out = tmp_path / "sweep"
+    run = out / "runs" / "forest_seq1-seed0"
+    run.mkdir(parents=True)
+    (run / "metrics.json").write_text(json.dumps({"scenario": {"methods": ["lidar_only"], "selection": {
+        "profile": profile, "cd_new": 0.45, "cd_lidar": 0.75}}, "code": "abc",
+        "methods": {"lidar_only": {"miou_10": 0.5, "miou_h": 0.5}}}))
+    mark(out)
+    return out
+
+
+def test_resume_continues_the_recorded_sweep_and_refuses_another_profile(tmp_path):
+    from scenarios.tables import Sweep, resume_sweep
+
+    out = _old_sweep(tmp_path, "lite0-sim")
+    Sweep(3, {"forest_seq1": 5}, "lite0-sim").record(out)
+    assert resume_sweep(out, None, {}, None) == Sweep(3, {"forest_seq1": 5}, "lite0-sim")
+    assert resume_sweep(out, 4, {"hill_seq1": 2}, None) == Sweep(4, {"forest_seq1": 5, "hill_seq1": 2}, "lite0-sim")
+    with pytest.raises(ValueError, match="made with profile lite0-sim"):
+        resume_sweep(out, None, {}, "paper")
+
+
+def test_a_sweep_from_before_sweep_json_is_judged_by_its_runs(tmp_path, capsys):
+    """Runs that name no profile are not continued under one; ``--tables-only`` writes no ``sweep.json``."""
+    from scenarios.cli import main
+
+    out = _old_sweep(tmp_path)
+    assert main(["tables", "--out", str(out), "--resume", "--profile", "lite0-sim"]) == 2
+    assert "made with profile (each scenario its own)" in capsys.readouterr().err
+    assert main(["tables", "--out", str(out), "--tables-only"]) == 0
+    assert not (out / "sweep.json").exists()
+    assert "Partial: 1 of 24 runs done" in (out / "tables.md").read_text()
+
+
+def test_a_profile_that_does_not_fit_leaves_an_existing_sweep_alone(tmp_path, capsys):
+    from scenarios.cli import main
+
+    out = _old_sweep(tmp_path)
+    assert main(["tables", "--out", str(out), "--overwrite", "--profile", "lite0-sim-256"]) == 2
+    assert "calibrated at a 256x192" in capsys.readouterr().err
+    assert (out / "runs" / "forest_seq1-seed0" / "metrics.json").is_file()

@@ -96,7 +96,8 @@ def stage_limits(sc, measured: dict[str, float]) -> dict:
     batch = min(sc.training.batch_frames or buffers.train_frames, buffers.train_frames)  # a step's frames
     step = decoder_step(model_in.width, model_in.rows, batch, precision, threads)
     peak = matmul_gflops(precision, threads)
-    learners = sum(METHODS[m].trains_heads for m in sc.methods)
+    starts = max(1, len(sc.pretrained)) if sc.ablation_starts == "each" else 1  # at most a head per drive
+    learners = sum(METHODS[m].trains_heads * (starts if METHODS[m].each_start else 1) for m in sc.methods)
     steps_per_s = learners * sc.training.steps_per_cycle / buffers.period_s
     out = {"training": {
         "precision": precision, "threads": threads, "learners_training": learners, "frames_per_step": batch,

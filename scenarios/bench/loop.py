@@ -31,6 +31,7 @@ from scenarios.closed_loop import FrameRecord
 from scenarios.pretrained import pretrained_heads
 from scenarios.schema import Scenario, load_scenario, validate_scenario
 from scenarios.stage_clock import StageClock
+from scenarios.world_setup import label_config_for
 from sim.drive import Drive
 from sim.output_dir import json_output
 from sim.sensors.camera import Camera
@@ -187,7 +188,7 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
     sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps, methods)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
-        pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True)
+        pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True, label_config_for(sc))
     trace, clock = MemoryTrace(every_s=1.0 if quick else 5.0, partial=partial), StageClock()
     with tempfile.TemporaryDirectory() as tmp, clock.installed(_targets()):
         t0, cpu0, main0, child0 = time.perf_counter(), time.process_time(), time.thread_time(), children_cpu_s()
