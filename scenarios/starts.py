@@ -15,16 +15,11 @@ def average_starts(summary: dict[str, dict]) -> dict[str, dict]:
     """``summary`` (method or start-run name -> figures) with each method's start runs folded into it: the
     mean of every figure over the runs (None where no run has one) and ``starts``, each run's own."""
     out = {m: v for m, v in summary.items() if not is_start_run(m)}
-    for m in out:
-        runs = [summary[m]] + [summary[n] for n in sorted(summary, key=_start_index)
-                               if is_start_run(n) and n.split(START)[0] == m]
+    for m in out:  # the start runs come in head order, as the runner made them
+        runs = [summary[m]] + [v for n, v in summary.items() if is_start_run(n) and n.split(START)[0] == m]
         if len(runs) > 1:
             out[m] = {**_mean(runs), "starts": runs}
     return out
-
-
-def _start_index(name: str) -> int:
-    return int(name.split(START)[1]) if is_start_run(name) else 0
 
 
 def _mean(runs: list[Any]) -> Any:

@@ -16,6 +16,7 @@ import numpy as np
 from scipy import stats
 
 from scenarios.methods import LABELS
+from scenarios.tables import mean_std
 
 FLOOR = 0.01
 
@@ -77,10 +78,9 @@ def compare_md(old_path: Path, new_path: Path) -> str:
              "|---|---|---|---|---|---|---|"]
     for c in found:
         lo, hi = c.interval
-        lines.append(f"| {c.table.split(':')[0]} | {LABELS.get(c.method, c.method)} | {c.figure} | {_ms(c.old)} | "
-                     f"{_ms(c.new)} | {c.delta:+.3f} ({lo:+.3f}, {hi:+.3f}) | {'**yes**' if c.moved else 'no'} |")
+        lines.append(f"| {c.table.split(':')[0]} | {LABELS.get(c.method, c.method)} | {c.figure} | "
+                     f"{mean_std(c.old)} | {mean_std(c.new)} | {c.delta:+.3f} ({lo:+.3f}, {hi:+.3f}) | "
+                     f"{'**yes**' if c.moved else 'no'} |")
     return "\n".join(lines) + "\n"
 
 
-def _ms(values: tuple[float, ...]) -> str:
-    return f"{np.mean(values):.3f} ± {np.std(values):.3f}"  # as tables.md writes them

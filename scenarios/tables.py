@@ -103,8 +103,7 @@ def resume_sweep(out: Path, seeds: int | None, seeds_of: dict[str, int], profile
     if before is None:
         _refuse_other_profile(out, profile)
         return Sweep(seeds or 3, seeds_of, profile)
-    if profile is not None and profile != before.profile:
-        _refuse_other_profile(out, profile)
+    _refuse_other_profile(out, before.profile if profile is None else profile)
     return Sweep(seeds or before.seeds, {**before.seeds_of, **seeds_of}, before.profile)
 
 
@@ -176,8 +175,8 @@ def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict 
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         for seed in sorted({s for _, s, _ in missing}):
             wave = [t for t in missing if t[1] == seed]
-            heads = {_heads_key(load_scenario(n, seed=s, overrides=over)): (n, s) for n, s, _ in wave
-                     if load_scenario(n).pretrained}
+            loaded = [(load_scenario(n, seed=s, overrides=over), n, s) for n, s, _ in wave]
+            heads = {_heads_key(sc): (n, s) for sc, n, s in loaded if sc.pretrained}
             for f in as_completed([pool.submit(_heads_one, k[0], threads, *v, over) for k, v in heads.items()]):
                 log(f"tables: pretrained heads ready: {f.result()}")
             futures = {pool.submit(_run_one, n, s, str(d), threads, over): (n, s) for n, s, d in wave}
@@ -211,12 +210,17 @@ def ordering_mark(alter: list[float], other: list[float]) -> str:
     return "▲" if a[0] > o[1] else "▼" if a[1] < o[0] else ""
 
 
+def mean_std(vals) -> str:
+    """A cell's mean ± standard deviation over seeds (population std), as every table writes it."""
+    return f"{np.mean(vals):.3f} ± {np.std(vals):.3f}"
+
+
 def _cell(vals: list[float], mark: str) -> str:
     if not vals:
         return "-"
     ci = interval(vals)
     span = f" [{ci[0]:.3f}, {ci[1]:.3f}]" if ci is not None else ""
-    return f"{np.mean(vals):.3f} ± {np.std(vals):.3f}{span}{' ' + mark if mark else ''}"
+    return f"{mean_std(vals)}{span}{' ' + mark if mark else ''}"
 
 
 def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, data: dict) -> list[str]:
