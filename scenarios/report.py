@@ -171,9 +171,12 @@ def _plot_miou(path: Path, sc: Scenario, tl) -> None:
     fig, ax = plt.subplots(figsize=(10, 4), dpi=90)
     _shade(ax, sc)
     t = np.array(tl.t)
-    for m, vals in tl.miou.items():
+    for i, (m, vals) in enumerate(tl.miou.items()):
         v = np.array([np.nan if x is None else x for x in vals], float)
-        ax.plot(t, running_mean(v, 5), color=COLOURS[m], label=LABELS[m], lw=1.6)
+        # every other line dashed and each above the next, so a method that scores exactly as the one drawn
+        # after it (the unadapted model serving LiDAR) still shows, in dashes over it
+        ax.plot(t, running_mean(v, 5), color=COLOURS[m], label=LABELS[m], lw=1.6, ls="--" if i % 2 else "-",
+                zorder=10 - i)
     _segment_lines(ax, tl)
     ax.set(xlabel="simulated time (s)", ylabel="frame mIoU-H (5-frame mean)", ylim=(0, 1), xlim=(0, sc.seconds))
     ax.legend(fontsize=7, ncol=3, loc="lower left")
