@@ -18,6 +18,7 @@ from scipy import stats
 
 from scenarios.methods import LABELS, REFERENCES
 from scenarios.schema import load_scenario
+from sim.output_dir import mark
 
 TABLES = {
     "Table I: new environments (45 s adaptation, 30 s evaluated)":
@@ -65,6 +66,7 @@ class Sweep:
         _refuse_other_profile(out, self.profile)
         out.mkdir(parents=True, exist_ok=True)
         (out / "sweep.json").write_text(json.dumps(asdict(self), indent=2) + "\n")
+        mark(out)  # listed at once: a sweep still running (or killed) may be resumed or tabled
 
 
 def _profile_name(profile: str | None) -> str:

@@ -133,9 +133,11 @@ def _old_sweep(tmp_path, profile=None):
 
 def test_resume_continues_the_recorded_sweep_and_refuses_another_profile(tmp_path):
     from scenarios.tables import Sweep, resume_sweep
+    from sim.output_dir import check_output_dir
 
     out = _old_sweep(tmp_path, "lite0-sim")
     Sweep(3, {"forest_seq1": 5}, "lite0-sim").record(out)
+    check_output_dir(out, resume=True)  # sweep.json is listed as the tool's own while the sweep still runs
     assert resume_sweep(out, None, {}, None) == Sweep(3, {"forest_seq1": 5}, "lite0-sim")
     assert resume_sweep(out, 4, {"hill_seq1": 2}, None) == Sweep(4, {"forest_seq1": 5, "hill_seq1": 2}, "lite0-sim")
     with pytest.raises(ValueError, match="made with profile lite0-sim"):
