@@ -217,10 +217,16 @@ def _tables(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace) -> int:
+    if args.out is None and args.bag is None:
+        raise ValueError("record: name an output: --out DIR (a sensor log), --bag DIR (a ROS 2 bag) or both")
+    if args.out is not None and args.bag is not None and Path(args.out).absolute() == Path(args.bag).absolute():
+        raise ValueError(f"record: --out and --bag name the same directory ({args.out}); name two")
     route = _drive_world(args.biome, args.seconds, args.seed,
                          f"--seconds {args.seconds:g} at --speed {args.speed:g} m/s", speed_mps=args.speed)
     light = _light_flag(args.light)
-    check_output_dir(Path(args.out), args.overwrite)
+    for flag, path in (("--out", args.out), ("--bag", args.bag)):
+        if path is not None:
+            check_output_dir(Path(path), args.overwrite, flag)
     from tqdm import tqdm
 
     from sim.drive import DriveSpec
@@ -232,19 +238,30 @@ def _record(args: argparse.Namespace) -> int:
     world = World(WorldSpec(route=route, seed=args.seed))
     camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
-                     truth=not args.no_truth, seed=args.seed, light=light)
+                     truth=not args.no_truth and args.out is not None, seed=args.seed, light=light)
     source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,
               "camera_hz": args.hz, "speed_mps": args.speed, "light": args.light}
     with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
-        out = record_drive(world, spec, args.seconds, Path(args.out), source,
-                           progress=lambda t: bar.update(round(t, 1) - bar.n))
-    from alter.log import SensorLog
-
-    log = SensorLog(out)
-    size_mb = sum(f.stat().st_size for f in out.rglob("*") if f.is_file()) / 1e6
-    print(f"record: wrote {out}: {log.duration_s:.1f} s, {len(log.camera['t'])} images, {len(log.lidar['t_end'])} "
-          f"sweeps, {len(log.odometry['t'])} poses, {size_mb:.0f} MB (format: docs/log-format.md)")
+        written = record_drive(world, spec, args.seconds, None if args.out is None else Path(args.out), source,
+                               progress=lambda t: bar.update(round(t, 1) - bar.n),
+                               bag=None if args.bag is None else Path(args.bag))
+    for path in written:
+        size_mb = sum(f.stat().st_size for f in path.rglob("*") if f.is_file()) / 1e6
+        print(f"record: wrote {path}: {_recorded(path)}, {size_mb:.0f} MB")
     return 0
+
+
+def _recorded(path: Path) -> str:
+    """What a written log or bag holds, in a few words."""
+    if (path / "log.json").is_file():
+        from alter.log import SensorLog
+
+        log = SensorLog(path)
+        return (f"{log.duration_s:.1f} s, {len(log.camera['t'])} images, {len(log.lidar['t_end'])} sweeps, "
+                f"{len(log.odometry['t'])} poses (format: docs/log-format.md)")
+    from alter.ros_bag import bag_topics
+
+    return ", ".join(f"{topic} {count}" for topic, count in bag_topics(path).items()) + " (ROS 2 bag, MCAP)"
 
 
 def _light_flag(preset: str | None) -> tuple:
@@ -289,8 +306,44 @@ def _bench(args: argparse.Namespace) -> int:
                      label_process=not args.in_process, methods=args.methods)
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from scenarios.replay import ReplaySettings, is_bag
+
+    source_path = Path(args.source)
+    check_output_dir(Path(args.out), args.overwrite)
+    settings = ReplaySettings(profile=args.profile, steps_per_cycle=args.steps, seed=args.seed,
+                              image_size=args.image_size)
+    from scenarios.selection_profile import load_profile
+
+    load_profile(settings.profile)  # a bad profile is refused before any work
+    if is_bag(source_path):
+        from alter.ros_bag import BagLog, BagOptions, BagTopics
+
+        source = BagLog(source_path, BagTopics(args.lidar, args.camera, args.odom, args.camera_info),
+                        BagOptions(cloud_stamp=args.cloud_stamp, sweep_period_s=args.sweep_period,
+                                   extrinsics=None if args.extrinsics is None else Path(args.extrinsics)))
+    else:
+        from alter.log import SensorLog
+
+        source = SensorLog(source_path)
+        source.check_files()
+    from tqdm import tqdm
+
+    from scenarios.replay import replay
+    from scenarios.replay_report import write_replay_report
+
+    with tqdm(total=round(source.duration_s, 1), unit="s", desc="replay", disable=args.quiet) as bar:
+        def write(tmp: Path) -> None:
+            write_replay_report(tmp, replay(source, tmp, settings, progress=lambda t: bar.update(
+                round(min(t, bar.total), 1) - bar.n)))
+        write_atomically(Path(args.out), write)
+    print(f"replay: wrote {args.out} (report.md, labels/, predictions/, replay.json)")
+    return 0
+
+
 HANDLERS = {"preview": _preview, "labels": _labels, "run": _run, "list": _list, "tables": _tables, "record": _record,
-            "distances": _distances, "calibrate": _calibrate, "gate": gate_command, "bench": _bench}
+            "distances": _distances, "calibrate": _calibrate, "gate": gate_command, "bench": _bench,
+            "replay": _replay}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -139,7 +139,9 @@ def _add_record(sub) -> None:
     rec.add_argument("--biome", required=True, help=f"bundled biome name ({BIOMES}) or a biome YAML path")
     rec.add_argument("--seconds", type=_number(float, 0.5, 3600), default=30.0,
                      help="simulated seconds to drive")
-    _outputs(rec, None, "log directory (docs/log-format.md)", required=True)
+    _outputs(rec, None, "log directory (docs/log-format.md); --out, --bag or both")
+    rec.add_argument("--bag", default=None, help="also (or only) write the drive as a ROS 2 bag directory (MCAP; "
+                                                  "README: ROS bags)")
     rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")
     rec.add_argument("--width", type=_number(int, 16, 2048), default=512, help="image width (pixels)")
     rec.add_argument("--height", type=_number(int, 16, 2048), default=384, help="image height (pixels)")
@@ -226,10 +228,43 @@ def _add_bench(sub) -> None:
     b.set_defaults(handler="bench")
 
 
+def _image_size(text: str) -> tuple[int, int]:
+    w, sep, h = text.lower().partition("x")
+    if not sep or not w.isdigit() or not h.isdigit() or not (16 <= int(w) <= 4096 and 16 <= int(h) <= 4096):
+        raise argparse.ArgumentTypeError(f"'{text}': expected WIDTHxHEIGHT in pixels, e.g. 512x384 (16..4096)")
+    return int(w), int(h)
+
+
+def _add_replay(sub) -> None:
+    rp = sub.add_parser("replay", help="run ALTER (labels, online learning) on a sensor log or a ROS 1/2 bag")
+    rp.add_argument("source", help="a ROS 2 bag directory, a ROS 1 .bag file or a sensor log directory")
+    _outputs(rp, None, "output directory (labels, predictions, report)", required=True)
+    rp.add_argument("--lidar", default="/velodyne_points", help="bag: PointCloud2 topic (default /velodyne_points)")
+    rp.add_argument("--camera", default="/camera/image_raw",
+                    help="bag: Image or CompressedImage topic (default /camera/image_raw)")
+    rp.add_argument("--odom", default="/odom", help="bag: nav_msgs/Odometry topic (default /odom)")
+    rp.add_argument("--camera-info", default=None,
+                    help="bag: CameraInfo topic (default: the camera topic's sibling camera_info)")
+    rp.add_argument("--extrinsics", default=None, metavar="FILE",
+                    help="bag: YAML/JSON with T_base_lidar and/or T_base_camera (4x4), instead of /tf_static")
+    rp.add_argument("--cloud-stamp", choices=("start", "end"), default="start",
+                    help="bag: what a cloud's header stamp marks, the sweep's first or last firing (default start)")
+    rp.add_argument("--sweep-period", type=_number(float, 0.01, 1.0), default=None,
+                    help="bag: seconds per LiDAR revolution (default: the clouds' median interval)")
+    rp.add_argument("--image-size", type=_image_size, default=None, metavar="WxH",
+                    help="resize images to this (default: as recorded; width and half the height must be "
+                         "multiples of 32)")
+    rp.add_argument("--profile", default="paper", help="selection profile (scenarios/selection: paper, lite0-sim)")
+    rp.add_argument("--steps", type=_number(int, 1, 10_000), default=30, help="training steps per 10 s cycle")
+    rp.add_argument("--seed", type=SEED, default=0, help="seed of the new heads")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.set_defaults(handler="replay")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="alter-sim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances,
-                _add_calibrate, _add_gate, _add_bench):
+                _add_calibrate, _add_gate, _add_bench, _add_replay):
         add(sub)
     return parser

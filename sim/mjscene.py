@@ -91,7 +91,14 @@ MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 """MuJoCo cameras look along -z with y up; OpenCV cameras look along +z with y down."""
 
 
+def clock(t: float) -> float:
+    """MuJoCo's time (a sum of time steps, off by rounding) on whole nanoseconds: every stamp the simulator
+    gives is read from it, so a sensor log and its ROS bag (integer nanoseconds) carry the same times."""
+    return round(float(t) * 1e9) / 1e9
+
+
 @dataclass
+
 class SceneIndex:
     """Which geoms belong to which terrain tile, for culling."""
 
@@ -122,8 +129,8 @@ class CameraView:
 
     @property
     def time(self) -> float:
-        """Simulated seconds now."""
-        return float(self.data.time)
+        """Simulated seconds now, on whole nanoseconds (``clock``)."""
+        return clock(self.data.time)
 
 
 def _tile_mesh(world: World, r: int, c: int) -> tuple[list, list, list]:

@@ -15,6 +15,7 @@ import numpy as np
 from sim.drive import Drive, DriveSpec
 from sim.faults.schedule import FaultSchedule
 from sim.output_dir import OutputError, is_ours, publish, staging_dir
+from sim.ros_bag import BagWriter
 from sim.sensors.measurements import FrameWithTruth, LidarScan, Measurement, OdometrySample
 from sim.world.classes import Surface, Traversability
 from sim.world.world import World
@@ -87,22 +88,32 @@ class LogWriter:
         shutil.rmtree(self.tmp, ignore_errors=True)
 
 
-def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path, source: dict | None = None,
-                 progress: Callable[[float], None] | None = None, faults: FaultSchedule | None = None) -> Path:
+def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path | None, source: dict | None = None,
+                 progress: Callable[[float], None] | None = None, faults: FaultSchedule | None = None,
+                 bag: Path | None = None) -> list[Path]:
     """Drive the autopilot for ``seconds`` of simulated time (or to the route's end) and log everything as
-    delivered (through ``faults``, if any); ``progress`` gets the simulated time after each camera frame."""
+    delivered (through ``faults``, if any) to a sensor log at ``out`` and/or a ROS 2 bag at ``bag``;
+    ``progress`` gets the simulated time after each camera frame. Returns the directories written."""
+    if out is None and bag is None:
+        raise ValueError("record_drive needs a log directory, a bag directory or both")
     drive = Drive(world, spec, faults)
-    writer = LogWriter(out, drive.sim.lidar_mount(),
-                       dict(source or {}, seconds=seconds, seed=spec.seed, world_seed=world.spec.seed),
-                       truth=spec.truth and spec.camera is not None)
+    source = dict(source or {}, seconds=seconds, seed=spec.seed, world_seed=world.spec.seed)
+    writers: list[LogWriter | BagWriter] = []
     try:
+        if out is not None:
+            writers.append(LogWriter(out, drive.sim.lidar_mount(), source,
+                                     truth=spec.truth and spec.camera is not None))
+        if bag is not None:
+            writers.append(BagWriter(bag, drive.sim.lidar_mount(), drive.sim.camera_mount(), source))
         for m in drive.run(seconds):
-            writer.add(m, arrival_t=drive.sim.time)
+            for w in writers:
+                w.add(m, arrival_t=drive.sim.time)
             if progress is not None and m.sensor == "camera":
                 progress(m.frame.t)
-        return writer.close()
+        return [w.close() for w in writers]
     except BaseException:
-        writer.abort()
+        for w in writers:
+            w.abort()
         raise
     finally:
         drive.close()

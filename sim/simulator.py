@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from sim.mjscene import CameraView, build_model
+from sim.mjscene import CameraView, build_model, clock
 from sim.vehicle.atv import (
     CAMERA,
     CHASSIS,
@@ -54,7 +54,8 @@ class Simulator:
 
     @property
     def time(self) -> float:
-        return float(self.data.time)
+        """Simulated seconds now, on whole nanoseconds (``sim.mjscene.clock``)."""
+        return clock(self.data.time)
 
     def command(self, curvature: float, effort: float) -> None:
         """Set the path curvature (1/m, + left) and the drive effort in [-1, 1] (negative brakes)."""
@@ -86,6 +87,10 @@ class Simulator:
     def lidar_mount(self) -> np.ndarray:
         """T_base_lidar: where the LiDAR sits on the chassis (the extrinsic calibration a log ships with)."""
         return np.linalg.inv(self.chassis_pose()) @ self.lidar_pose()
+
+    def camera_mount(self) -> np.ndarray:
+        """T_base_camera: where the camera sits on the chassis, OpenCV axes (the extrinsic a bag ships with)."""
+        return np.linalg.inv(self.chassis_pose()) @ self.camera_pose()
 
     def camera_view(self) -> CameraView:
         """What the front camera renders (this simulator's scene and state)."""

@@ -32,7 +32,7 @@ SPEC = DriveSpec(camera_hz=4.0, camera=CameraSpec(native_width=64, native_height
 
 @pytest.fixture(scope="module")
 def recorded(small_world, tmp_path_factory) -> Path:
-    return record_drive(small_world, SPEC, 1.0, tmp_path_factory.mktemp("logs") / "forest")
+    return record_drive(small_world, SPEC, 1.0, tmp_path_factory.mktemp("logs") / "forest")[0]
 
 
 @pytest.fixture

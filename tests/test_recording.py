@@ -33,7 +33,7 @@ SPEC = DriveSpec(camera_hz=2.0, camera=CameraSpec(native_width=256, native_heigh
 def live_and_log(small_world, tmp_path_factory):
     labels: list = []
     live = run_drive(small_world, SECONDS, {}, SPEC, on_labels=labels.extend)
-    path = record_drive(small_world, SPEC, SECONDS, tmp_path_factory.mktemp("logs") / "forest")
+    path = record_drive(small_world, SPEC, SECONDS, tmp_path_factory.mktemp("logs") / "forest")[0]
     return live, labels, SensorLog(path)
 
 
