@@ -51,6 +51,10 @@ class LearnerConfig:
     """The newest frame alone must also lie within CD_LiDAR of the serving head, so a failed camera falls back
     to LiDAR at once rather than when it fills half of the 10-frame window (ours; False: the paper's rule)."""
     usable_window_s: float = 20.0
+    usable_frames: Literal["recent", "own"] = "recent"
+    """Which labelled frames of the last ``usable_window_s`` judge a head usable after its cycle: all of them
+    (the paper's "loss on the last 20 s of data") or only those of buffers that trained this head ("own", a
+    variant: after an environment change the old head is not judged on the new environment's frames)."""
     serve: Literal["nearest", "latest"] = field(default="nearest", repr=False)
     """Which head inference considers: the one whose bank lies nearest the window (the paper's) or, as an
     ablation (a model selection that ignores the distances), the head published last."""
@@ -161,6 +165,8 @@ class AlterLearner:
             self.ensemble.add(decoder, h.bank.clone(), usable=h.usable, publish=True)
         self.buffers = BufferBuilder(config.buffers, np.random.default_rng([config.seed, 11]))
         self.recent: deque[EncodedFrame] = deque()
+        self.trained_by: dict[float, int] = {}
+        """Image time -> the head its buffer trained, for the frames in ``recent``."""
         self.window: deque[tuple[float, torch.Tensor]] = deque(
             maxlen=config.inference_frames if config.inference_window_s is None else None)
         self.pending: list[tuple[float, Head, Future[Published]]] = []
@@ -186,7 +192,7 @@ class AlterLearner:
             frame = self.cache.labelled(image, cost)
         self.recent.append(frame)
         while self.recent and self.recent[0].t < frame.t - self.config.usable_window_s:
-            self.recent.popleft()
+            self.trained_by.pop(self.recent.popleft().t, None)
         buffer = self.buffers.add(frame, now)
         if buffer is None or not buffer.train:
             return None
@@ -199,7 +205,8 @@ class AlterLearner:
         head, new = self._head_for(val, now)
         head.remember(torch.stack([f.embedding for f in buffer.train]), self.config.ensemble.bank_size)
         record = CycleRecord(now, head.id, new, distances, [], float("nan"), now + self.config.publish_latency_s)
-        job = (head, buffer.train, list(self.recent), record)
+        self.trained_by |= dict.fromkeys((f.t for f in buffer.train + buffer.val), head.id)
+        job = (head, buffer.train, self._judging(head), record)
         if self.config.background_training:
             result = _training_worker(self).submit(self._train, *job)
         else:
@@ -209,6 +216,12 @@ class AlterLearner:
         self.pending.append((record.publish_at, head, result))
         self.cycles.append(record)
         return record
+
+    def _judging(self, head: Head) -> list[EncodedFrame]:
+        """The recent labelled frames that judge ``head`` usable (``usable_frames``)."""
+        if self.config.usable_frames == "recent":
+            return list(self.recent)
+        return [f for f in self.recent if self.trained_by.get(f.t) == head.id]
 
     def _selection_frames(self, buffer: Buffer) -> torch.Tensor | None:
         """The embeddings that choose the buffer's head, by ``straddle``; None: the buffer trains nothing."""

@@ -36,7 +36,7 @@ class ReplaySettings:
 def is_bag(path: Path) -> bool:
     """A ROS 2 bag directory (metadata.yaml) or a ROS 1 .bag file; a sensor log has log.json."""
     path = Path(path)
-    return (path / "metadata.yaml").is_file() or (path.is_file() and path.suffix == ".bag")
+    return (path / "metadata.yaml").is_file() or path.suffix == ".bag"
 
 
 def resized(image: CameraImage, size: tuple[int, int] | None) -> CameraImage:

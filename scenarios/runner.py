@@ -44,7 +44,7 @@ def learner_config(sc: Scenario) -> LearnerConfig:
                                            precision=t.precision, batch_frames=t.batch_frames),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
                          inference_window_s=sel.inference_window_s, straddle=sel.straddle, serve=sel.serve,
-                         lidar_beyond=sel.lidar_beyond,
+                         lidar_beyond=sel.lidar_beyond, usable_frames=sel.usable_frames,
                          model_selection=sel.model_selection,
                          lidar_fallback=sel.lidar_fallback, seed=sc.seed)
 

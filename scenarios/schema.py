@@ -152,6 +152,9 @@ class Selection(Strict):
     lidar_beyond: Literal["cd_lidar", "cd_new"] = "cd_lidar"
     """Past which distance from the recent frames to the nearest head inference serves LiDAR: cd_lidar (the
     paper's) or cd_new (a new environment, where training makes a new head, is LiDAR's until it serves)."""
+    usable_frames: Literal["recent", "own"] = "recent"
+    """Which labelled frames of the last 20 s judge a head usable after its cycle: all (the paper's) or those of
+    the buffers that trained it ("own": the old head is not judged on a new environment's frames)."""
     model_selection: bool = True
     """False: ALTER trains and serves one head (what ``alter_no_ms`` runs), for every ALTER method."""
     lidar_fallback: bool = True

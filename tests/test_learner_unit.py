@@ -151,3 +151,31 @@ def test_a_buffer_straddling_two_scenes_trains_by_the_straddle_rule():
     assert [c.new_head for c in new.cycles] == [True, True, False] and new.ensemble.next_id == 2
     assert len(neither.cycles) == 2 and len(neither.straddled) == 1 and neither.straddled[0] > new.cycles[0].t_ready
     assert neither.cycles[1].new_head and neither.cycles[1].t_ready > neither.straddled[0]
+
+
+def test_usable_frames_own_judges_a_head_on_its_own_environment_only():
+    """Noise scenes labelled cost 2, then gradient scenes labelled 9, then noise again: the third buffer trains
+    the noise head. Judged on the last 20 s (the paper's rule) it sees the gradient frames, which it was never
+    trained for, and fails L_usable; judged on its own buffers' frames ("own") it passes."""
+
+    def gradient(t: float) -> CameraImage:
+        im = _image(t)
+        ramp = np.linspace(0, 255, 256, dtype=np.float32)[None, :, None] * np.array([0.3, 0.8, 0.5], np.float32)
+        return CameraImage(t, np.broadcast_to(ramp, im.image.shape).astype(np.uint8), im.K, im.pose_camera_in_world)
+
+    low, high = np.full((96, 256), 2.0, np.float32), np.full((96, 256), 9.0, np.float32)
+    cache = FrameCache(FrozenEncoder(), ModelInput(256, 192))
+    out = {}
+    for rule in ("recent", "own"):
+        cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=40), straddle="new", usable_frames=rule,
+                            ensemble=EnsembleConfig(cd_new=0.05), background_training=False)
+        learner = AlterLearner(cache, cfg)
+        for k in range(42):
+            t = k * 0.7
+            scene = gradient(t) if 14 <= k < 28 else _image(t)
+            learner.add_label(scene, high if 14 <= k < 28 else low, t + 5)
+        out[rule] = learner.cycles
+    for cycles in out.values():
+        assert [c.head_id for c in cycles] == [0, 1, 0]
+    assert out["recent"][2].usable_loss > 6.0 > out["own"][2].usable_loss
+    assert out["recent"][0].usable_loss == out["own"][0].usable_loss  # one environment so far: the same frames
