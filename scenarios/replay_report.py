@@ -62,7 +62,8 @@ image's top part, float32, NaN not predicted) with the image as `predictions/NNN
 
 def _plot_timeline(path: Path, s: dict) -> None:
     frames = s["frames"]
-    t = np.array([f["t"] for f in frames])
+    t0 = frames[0]["t"] if frames else 0.0
+    t = np.array([f["t"] for f in frames]) - t0
     src = [f["source"] for f in frames]
     levels = sorted(set(src), key=lambda x: (x != "lidar", x))
     fig, (a, b) = plt.subplots(2, 1, figsize=(10, 4.2), dpi=90, sharex=True)
@@ -73,11 +74,11 @@ def _plot_timeline(path: Path, s: dict) -> None:
     a.set_ylim(-0.5, len(levels) - 0.5)
     a.set_title("ALTER: which model served each frame")
     b.plot(t, [f["predicted_fraction"] for f in frames], label="predicted (of the model's rows)", color="C0")
-    lt = [x["t"] for x in s["labels"]]
+    lt = [x["t"] - t0 for x in s["labels"]]
     b.plot(lt, [x["labelled_fraction"] for x in s["labels"]], label="labelled (of the image)", color="C2")
-    b.set_ylim(0, 1)
+    b.set_ylim(0, 1.05)
     b.set_ylabel("fraction of pixels", fontsize=8)
-    b.set_xlabel("time (s, the log's clock)")
+    b.set_xlabel("seconds since the first image")
     b.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path)
@@ -98,14 +99,14 @@ def _plot_samples(path: Path, out: Path, s: dict, n: int) -> None:
         image = cv2.imread(str(out / "predictions" / f"{i:06d}.jpg"))[..., ::-1]
         label = np.load(out / "labels" / f"{label_at[round(f['t'], 6)]:06d}.npz")["cost"]
         pred = np.load(out / "predictions" / f"{i:06d}.npz")["cost"]
-        axes[r, 0].imshow(image)
-        axes[r, 0].set_title(f"t = {f['t']:.1f} s", fontsize=8)
+        axes[r, 0].imshow(image[: pred.shape[0]])
+        axes[r, 0].set_title(f"t = {f['t'] - s['frames'][0]['t']:.1f} s", fontsize=8)
         axes[r, 1].imshow(cost_rgb(label[: pred.shape[0]]))
         axes[r, 1].set_title("near-to-far label (5 s later)", fontsize=8)
         axes[r, 2].imshow(cost_rgb(pred))
         axes[r, 2].set_title(f"ALTER: {f['source'].replace('lidar', 'LiDAR')}", fontsize=8)
-    fig.suptitle("image | label | prediction (top part of the image): green low (cost < 2.5), yellow medium, "
-                 "red high (>= 7.5), white none", fontsize=9)
+    fig.suptitle("the image's top part (what the model sees) | its label | the prediction\ngreen low (cost < 2.5), "
+                 "yellow medium, red high (>= 7.5), white none; with no truth, the sky is not masked", fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
