@@ -66,17 +66,39 @@ def _run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, seed=args.seed)  # before torch and the runner load: a bad file fails fast
     out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
     check_output_dir(out, args.overwrite)
+    rerun = _rerun_log(args, f"{sc.name}-seed{sc.seed}")
     from scenarios.runner import run_scenario
 
     print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
           flush=True)
-    metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet,
-                           label_process=args.label_process)
+    try:
+        metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet,
+                               label_process=args.label_process and rerun is None, rerun=rerun)
+    except BaseException:
+        if rerun is not None:
+            rerun.abort()
+        raise
     from scenarios.report import table_md
 
     print(table_md(sc, metrics))
+    if rerun is not None:
+        rerun.close()
+        print(rerun.cost_line(metrics["sim_s"]))
     print(f"run: real-time factor {metrics['realtime_factor']:.2f}; report at {out / 'report.md'}", flush=True)
     return 0
+
+
+def _rerun_log(args: argparse.Namespace, name: str):
+    """The ``--rerun FILE.rrd`` recording of a command, its output checked first; None without the flag."""
+    if args.rerun is None:
+        return None
+    path = Path(args.rerun)
+    if path.suffix != ".rrd":
+        raise ValueError(f"--rerun {path}: a Rerun recording must be named *.rrd")
+    check_output_file(path, args.overwrite, "--rerun")
+    from scenarios.rerun_log import RerunLog
+
+    return RerunLog(path, name)
 
 
 def _distances(args: argparse.Namespace) -> int:
@@ -217,8 +239,9 @@ def _tables(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace) -> int:
-    if args.out is None and args.bag is None:
-        raise ValueError("record: name an output: --out DIR (a sensor log), --bag DIR (a ROS 2 bag) or both")
+    if args.out is None and args.bag is None and args.rerun is None:
+        raise ValueError("record: name an output: --out DIR (a sensor log), --bag DIR (a ROS 2 bag), --rerun "
+                         "FILE.rrd, or several")
     if args.out is not None and args.bag is not None and Path(args.out).absolute() == Path(args.bag).absolute():
         raise ValueError(f"record: --out and --bag name the same directory ({args.out}); name two")
     route = _drive_world(args.biome, args.seconds, args.seed,
@@ -227,6 +250,7 @@ def _record(args: argparse.Namespace) -> int:
     for flag, path in (("--out", args.out), ("--bag", args.bag)):
         if path is not None:
             check_output_dir(Path(path), args.overwrite, flag)
+    rerun = _rerun_log(args, f"record-{Path(args.biome).stem}-seed{args.seed}")
     from tqdm import tqdm
 
     from sim.drive import DriveSpec
@@ -238,16 +262,25 @@ def _record(args: argparse.Namespace) -> int:
     world = World(WorldSpec(route=route, seed=args.seed))
     camera = CameraSpec.for_output(args.width, args.height)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
-                     truth=not args.no_truth and args.out is not None, seed=args.seed, light=light)
+                     truth=not args.no_truth and (args.out is not None or args.rerun is not None), seed=args.seed,
+                     light=light)
     source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,
               "camera_hz": args.hz, "speed_mps": args.speed, "light": args.light}
-    with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
-        written = record_drive(world, spec, args.seconds, None if args.out is None else Path(args.out), source,
-                               progress=lambda t: bar.update(round(t, 1) - bar.n),
-                               bag=None if args.bag is None else Path(args.bag))
+    try:
+        with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
+            written = record_drive(world, spec, args.seconds, None if args.out is None else Path(args.out), source,
+                                   progress=lambda t: bar.update(round(t, 1) - bar.n),
+                                   bag=None if args.bag is None else Path(args.bag), tap=rerun)
+    except BaseException:
+        if rerun is not None:
+            rerun.abort()
+        raise
     for path in written:
         size_mb = sum(f.stat().st_size for f in path.rglob("*") if f.is_file()) / 1e6
         print(f"record: wrote {path}: {_recorded(path)}, {size_mb:.0f} MB")
+    if rerun is not None:
+        rerun.close()
+        print(rerun.cost_line(rerun.now))
     return 0
 
 

@@ -97,7 +97,10 @@ def _add_run(sub) -> None:
     _outputs(r, None, "run directory (default out/runs/NAME-seedN)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--label-process", action="store_true",
-                   help="label in a process beside the loop (same metrics; faster with 2 cores or more)")
+                   help="label in a process beside the loop (same metrics; faster with 2 cores or more; not "
+                        "with --rerun, which logs the voxel map from this process)")
+    r.add_argument("--rerun", default=None, metavar="FILE.rrd",
+                   help="also write the run as a Rerun recording (README: Rerun recordings)")
     r.set_defaults(handler="run")
 
 
@@ -139,7 +142,8 @@ def _add_record(sub) -> None:
     rec.add_argument("--biome", required=True, help=f"bundled biome name ({BIOMES}) or a biome YAML path")
     rec.add_argument("--seconds", type=_number(float, 0.5, 3600), default=30.0,
                      help="simulated seconds to drive")
-    _outputs(rec, None, "log directory (docs/log-format.md); --out, --bag or both")
+    _outputs(rec, None, "log directory (docs/log-format.md); any of --out, --bag, --rerun")
+    rec.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write the drive as a Rerun recording")
     rec.add_argument("--bag", default=None, help="also (or only) write the drive as a ROS 2 bag directory (MCAP; "
                                                   "README: ROS bags)")
     rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")

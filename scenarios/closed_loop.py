@@ -16,7 +16,7 @@ from scenarios.adapters import lidar_extrinsic, to_frame
 from scenarios.blas_threads import single_threaded_blas
 from scenarios.label_process import label_process_threads
 from scenarios.read_ahead import read_ahead
-from sim.drive import Drive, DriveSpec
+from sim.drive import Drive, DriveSpec, DriveTap
 from sim.faults.schedule import FaultSchedule
 from sim.truth import FrameTruth
 from sim.world.world import World
@@ -52,20 +52,24 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
               on_frame: Callable[[FrameRecord], None] | None = None,
               faults: FaultSchedule | None = None, keep: bool = True,
               on_labels: Callable[[list], None] | None = None, label_process: bool = False,
-              label_config: AlterLabelConfig = AlterLabelConfig(), read_ahead_s: float = READ_AHEAD_S) -> DriveResult:
+              label_config: AlterLabelConfig = AlterLabelConfig(), read_ahead_s: float = READ_AHEAD_S,
+              tap: DriveTap | None = None) -> DriveResult:
     """Drive ``seconds`` of simulated time (or to the route's end) with every learner on the same stream;
     faults change what ALTER gets, never the truth. Labels go to ``on_labels`` as they are handed to the
     learners (``on_labels=my_list.extend`` collects them). ``keep=False`` holds no frame or label in the
     result, so memory stays flat however long the drive (each frame's image and truth take ~4 MB at
     512x384). ``label_process`` labels in a process of its own, beside the drive (same results);
     ``label_config`` sets the labelling (delay, cost). The drive simulates on a thread of its own up to
-    ``read_ahead_s`` simulated seconds ahead of the loop (0: on the loop's thread; the same results)."""
+    ``read_ahead_s`` simulated seconds ahead of the loop (0: on the loop's thread; the same results). ``tap``
+    sees the drive once built and every measurement after the pipeline took it (a recording; it must only read)."""
     single_threaded_blas()  # again: the world, the drive and the learners have loaded more BLAS copies by now
     drive = Drive(world, spec, faults)
     extrinsic = lidar_extrinsic(drive.sim)
     labeler = (LabelWorker(extrinsic, label_config, init=label_process_threads) if label_process
                else NearToFarLabeler(extrinsic, label_config))
     pipe = AlterPipeline(labeler, learners)
+    if tap is not None:
+        tap.started(drive)
     frames, labels = [], []
     sim_s = 0.0
 
@@ -82,9 +86,11 @@ def run_drive(world: World, seconds: float, learners: dict[str, Learner], spec: 
 
     stream = read_ahead(measured(), read_ahead_s, stamp=lambda item: item[0])
     try:
-        for _, m, s in stream:
+        for t, m, s in stream:
             frame = to_frame(m)
             predictions = pipe.feed(frame)
+            if tap is not None:
+                tap.measured(t, m, pipe)
             if m.sensor != "camera":
                 continue
             record = FrameRecord(frame, m.truth, predictions, s, world.spec.route.segment_index_at(s))

@@ -196,10 +196,12 @@ class RunScoring:
 
 
 def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress: bool = True,
-                 observe: Callable[[FrameRecord], None] | None = None, label_process: bool = False) -> dict:
+                 observe: Callable[[FrameRecord], None] | None = None, label_process: bool = False,
+                 rerun=None) -> dict:
     """Run a validated scenario and write its run directory; returns the metrics. ``observe`` sees every
     frame after it is scored (the loop benchmark samples memory there); ``label_process`` labels in a process
-    beside the loop (the same metrics, faster on 2 cores or more)."""
+    beside the loop (the same metrics, faster on 2 cores or more); ``rerun`` (a ``scenarios.rerun_log.RerunLog``)
+    records the run as it goes."""
     from scenarios.report import write_report
 
     torch.manual_seed(sc.seed)
@@ -220,9 +222,19 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
         bar.set_postfix_str(f"RTF {f.image.t / max(time.perf_counter() - wall0, 1e-9):.2f}, ALTER: {src}")
         if observe is not None:
             observe(f)
+        if rerun is not None:
+            t = f.image.t
+            rerun.frame(f, {m: v[-1] for m, v in scoring.timeline.miou.items()},
+                        {f"{i}_{w.type}": w.start_s <= t < w.end_s for i, w in enumerate(sc.faults)})
+
+    def on_labels(labels) -> None:
+        scoring.on_labels(labels)
+        if rerun is not None:
+            rerun.labels(labels)
 
     result = run_drive(world, sc.seconds, learners, drive_spec_for(sc), on_frame, faults_for(sc), keep=False,
-                       on_labels=scoring.on_labels, label_process=label_process, label_config=label_config_for(sc))
+                       on_labels=on_labels, label_process=label_process, label_config=label_config_for(sc),
+                       tap=rerun)
     bar.close()
     sim_s = result.sim_s
     wall = time.perf_counter() - t_start

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -42,6 +43,15 @@ class DriveSpec:
     seed: int = 0
     light: tuple[LightEvent, ...] = ()
     """Light and weather events (``sim/world/lighting.py``); none: the first biome's sky throughout."""
+
+
+class DriveTap(Protocol):
+    """What watches a drive without changing it (a recording): the drive once built, then every measurement
+    as delivered, with the simulated time of its delivery (and, in a run, ALTER's pipeline)."""
+
+    def started(self, drive: Drive) -> None: ...
+
+    def measured(self, t: float, m: Measurement, pipe: Any = None) -> None: ...
 
 
 class Drive:

@@ -107,7 +107,23 @@ def _ownership(path: Path) -> tuple:
         return is_our_png, f'"{PNG_SOFTWARE}" tag'
     if kind in (".yaml", ".yml"):
         return is_our_yaml, f"'{YAML_HEADER}' first line"
+    if kind == ".rrd":
+        return is_our_rrd, f"'{RRD_APP}' recording"
     return is_our_json, f'"{JSON_KEY}": "alter-sim"'
+
+
+RRD_APP = "alter_sim"
+"""The application id of the Rerun recordings this tool writes (its store info opens the file, uncompressed)."""
+
+
+def is_our_rrd(path: Path) -> bool:
+    """Whether ``path`` is a Rerun recording this tool wrote (an RRD file whose store info names RRD_APP)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    return head.startswith(b"RRF2") and RRD_APP.encode() in head
 
 
 def is_our_json(path: Path) -> bool:

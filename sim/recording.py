@@ -12,7 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from sim.drive import Drive, DriveSpec
+from sim.drive import Drive, DriveSpec, DriveTap
 from sim.faults.schedule import FaultSchedule
 from sim.output_dir import OutputError, is_ours, publish, staging_dir
 from sim.ros_bag import BagWriter
@@ -90,12 +90,13 @@ class LogWriter:
 
 def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path | None, source: dict | None = None,
                  progress: Callable[[float], None] | None = None, faults: FaultSchedule | None = None,
-                 bag: Path | None = None) -> list[Path]:
+                 bag: Path | None = None, tap: DriveTap | None = None) -> list[Path]:
     """Drive the autopilot for ``seconds`` of simulated time (or to the route's end) and log everything as
     delivered (through ``faults``, if any) to a sensor log at ``out`` and/or a ROS 2 bag at ``bag``;
-    ``progress`` gets the simulated time after each camera frame. Returns the directories written."""
-    if out is None and bag is None:
-        raise ValueError("record_drive needs a log directory, a bag directory or both")
+    ``progress`` gets the simulated time after each camera frame, ``tap`` (a recording) the drive and every
+    measurement. Returns the directories written."""
+    if out is None and bag is None and tap is None:
+        raise ValueError("record_drive needs a log directory, a bag directory or a tap")
     drive = Drive(world, spec, faults)
     source = dict(source or {}, seconds=seconds, seed=spec.seed, world_seed=world.spec.seed)
     writers: list[LogWriter | BagWriter] = []
@@ -105,9 +106,13 @@ def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path | None
                                      truth=spec.truth and spec.camera is not None))
         if bag is not None:
             writers.append(BagWriter(bag, drive.sim.lidar_mount(), drive.sim.camera_mount(), source))
+        if tap is not None:
+            tap.started(drive)
         for m in drive.run(seconds):
             for w in writers:
                 w.add(m, arrival_t=drive.sim.time)
+            if tap is not None:
+                tap.measured(drive.sim.time, m)
             if progress is not None and m.sensor == "camera":
                 progress(m.frame.t)
         return [w.close() for w in writers]

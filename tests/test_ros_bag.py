@@ -130,11 +130,10 @@ def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True) -> N
             if isinstance(m, PoseStamped):
                 M = m.pose_base_in_world
                 q = Rotation.from_matrix(M[:3, :3]).as_quat()
-                pose = T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=M[0, 3], y=M[1, 3], z=M[2, 3]),
-                                                   orientation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2],
-                                                                                                  w=q[3]))
-                twist = T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
-                                                     angular=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0))
+                point, quat, vec = (T[f"geometry_msgs/msg/{k}"] for k in ("Point", "Quaternion", "Vector3"))
+                pose = T["geometry_msgs/msg/Pose"](position=point(x=M[0, 3], y=M[1, 3], z=M[2, 3]),
+                                                   orientation=quat(x=q[0], y=q[1], z=q[2], w=q[3]))
+                twist = T["geometry_msgs/msg/Twist"](linear=vec(x=0, y=0, z=0), angular=vec(x=0, y=0, z=0))
                 put("odom", m.t, T["nav_msgs/msg/Odometry"](
                     header=header(m.t, "map"), child_frame_id="base_link",
                     pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),

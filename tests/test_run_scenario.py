@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import cv2
 import yaml
+from rrd_reading import entities
 
 from scenarios.cli import main
 from scenarios.runner import RunScoring, Timeline
@@ -24,14 +25,18 @@ def _without_wall_times(metrics: dict) -> str:
 
 
 def test_tiny_scenario_writes_a_complete_report_and_repeats_exactly(tmp_path, capsys):
+    """Run twice, the second time also written as a Rerun recording: the same metrics (logging only reads), and
+    the recording holds every stream of the run."""
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(TINY))
     out = tmp_path / "run"
     assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
-    assert main(["run", str(path), "--out", str(tmp_path / "again"), "--quiet"]) == 0
+    assert main(["run", str(path), "--out", str(tmp_path / "again"), "--quiet", "--rerun",
+                 str(tmp_path / "run.rrd")]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     again = json.loads((tmp_path / "again" / "metrics.json").read_text())
     assert _without_wall_times(metrics) == _without_wall_times(again), "one scenario and seed, one result"
+    _check_recording(tmp_path / "run.rrd", metrics)
     assert metrics["seed"] == 2 and metrics["scenario"]["name"] == "tiny" and metrics["sim_s"] > 19
     assert metrics["realtime_factor"] > 0 and metrics["wall_s"] > 0
     for name in ("alter", "alter_no_ms", "alter_no_adapt", "lidar_only", "adaptive_svm", "ssl_labels"):
@@ -55,6 +60,21 @@ def test_tiny_scenario_writes_a_complete_report_and_repeats_exactly(tmp_path, ca
         img = cv2.imread(str(out / png))
         assert img is not None and img.std() > 5, png
     assert "real-time factor" in capsys.readouterr().out
+
+
+def _check_recording(path, metrics: dict) -> None:
+    e = entities(path)
+    frames = e["/world/camera/image"]["rows"]
+    assert frames == e["/world/camera/truth"]["rows"] == round(TINY["duration_s"] * 1.4)
+    online = [m for m in metrics["methods"] if m != "ssl_labels"]
+    for m in online:
+        for entity in (f"/world/camera/prediction/{m}", f"/predictions/{m}/source", f"/metrics/miou_h/{m}"):
+            assert e[entity]["rows"] == frames, entity
+    for i, f in enumerate(TINY["faults"]):
+        assert e[f"/faults/{i}_{f['type']}"]["rows"] == frames
+    assert e["/labels/image"]["rows"] >= 10 and e["/labels/image"]["t"][0] >= 5.0  # labels come 5 s late
+    assert e["/world/voxel_cost"]["rows"] >= 3 and e["/world/lidar"]["rows"] == 10 * TINY["duration_s"]
+    assert e["/world/lidar"]["t"][1] <= TINY["duration_s"] + 1e-9 and e["/world/terrain"]["static"]
 
 
 ALL_FAULTS = [("frozen_frame", 2, 4), ("mud", 4, 6), ("heavy_noise", 6, 8), ("glare", 8, 10), ("motion_blur", 10, 12),
