@@ -69,7 +69,10 @@ class RerunLog:
     """One recording written to ``path`` as it goes; ``wall_s`` is the time spent logging (s)."""
 
     def __init__(self, path: Path, name: str) -> None:
-        import rerun as rr
+        try:
+            import rerun as rr
+        except ImportError:
+            raise RuntimeError("--rerun needs the Rerun SDK: pip install 'alter-sim[rerun]'") from None
 
         self.rr, self.path = rr, Path(path)
         self.tmp = self.path.with_name(f".{self.path.name}.partial")
