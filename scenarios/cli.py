@@ -66,7 +66,9 @@ def _run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario, seed=args.seed)  # before torch and the runner load: a bad file fails fast
     out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
     check_output_dir(out, args.overwrite)
-    rerun = _rerun_log(args, f"{sc.name}-seed{sc.seed}")
+    from scenarios.methods import online
+
+    rerun = _rerun_log(args, f"{sc.name}-seed{sc.seed}", tuple(online(sc.methods)))
     from scenarios.runner import run_scenario
 
     print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
@@ -88,7 +90,7 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _rerun_log(args: argparse.Namespace, name: str):
+def _rerun_log(args: argparse.Namespace, name: str, methods: tuple[str, ...] = ()):
     """The ``--rerun FILE.rrd`` recording of a command, its output checked first; None without the flag."""
     if args.rerun is None:
         return None
@@ -98,7 +100,7 @@ def _rerun_log(args: argparse.Namespace, name: str):
     check_output_file(path, args.overwrite, "--rerun")
     from scenarios.rerun_log import RerunLog
 
-    return RerunLog(path, name)
+    return RerunLog(path, name, methods)
 
 
 def _distances(args: argparse.Namespace) -> int:

@@ -65,10 +65,30 @@ def world_points(scan) -> np.ndarray:
     return (p + (1 - s)[:, None] * A[:3, 3] + s[:, None] * B[:3, 3]).astype(np.float32)
 
 
+def layout(methods: tuple[str, ...] = ()):
+    """The recording's default layout: the world in 3-D beside the camera, its truth and each method's
+    prediction, over the mIoU-H and fault plots and the sources."""
+    import rerun.blueprint as rrb
+
+    def camera(name: str, entity: str):
+        return rrb.Spatial2DView(name=name, origin="world/camera", contents=[f"/{entity}"])
+
+    images = [camera("camera", "world/camera/image"), camera("truth", "world/camera/truth")]
+    images += [camera(m, f"world/camera/prediction/{m}") for m in methods]
+    return rrb.Blueprint(rrb.Vertical(
+        rrb.Horizontal(rrb.Spatial3DView(name="world", origin="world",
+                                         contents=["/world/**", "- /world/camera/**"]), rrb.Grid(*images)),
+        rrb.Horizontal(rrb.TimeSeriesView(name="mIoU-H per frame", origin="metrics/miou_h"),
+                       rrb.TimeSeriesView(name="fault windows", origin="faults"),
+                       rrb.TextLogView(name="sources", origin="predictions")),
+        row_shares=[3, 1]), collapse_panels=True)
+
+
 class RerunLog:
     """One recording written to ``path`` as it goes; ``wall_s`` is the time spent logging (s)."""
 
-    def __init__(self, path: Path, name: str) -> None:
+    def __init__(self, path: Path, name: str, methods: tuple[str, ...] = ()) -> None:
+        """``methods``: those whose predictions the default layout shows (a run's; none for a drive)."""
         try:
             import rerun as rr
         except ImportError:
@@ -83,6 +103,7 @@ class RerunLog:
         self._next_voxels = 0.0
         self._pinhole: tuple | None = None
         self.now = 0.0
+        self.rec.send_blueprint(layout(methods))
         self.rec.log("/", rr.AnnotationContext(CLASSES), static=True)
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 

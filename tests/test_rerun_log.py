@@ -5,13 +5,13 @@ checked in tests/test_run_scenario.py, beside the proof that logging changes no 
 from __future__ import annotations
 
 import numpy as np
-from rrd_reading import entities
 
 from scenarios.cli import main
 from scenarios.rerun_log import world_points
 from sim.drive import Drive, DriveSpec
 from sim.sensors.camera import CameraSpec
 from sim.world.classes import Surface
+from tests.rrd_reading import entities
 
 SECONDS = 3.0
 

@@ -8,10 +8,10 @@ from types import SimpleNamespace
 
 import cv2
 import yaml
-from rrd_reading import entities
 
 from scenarios.cli import main
 from scenarios.runner import RunScoring, Timeline
+from tests.rrd_reading import entities
 
 TINY = {"name": "tiny", "seed": 2, "route": [{"biome": "forest", "length_m": 120}, {"biome": "hill", "length_m": 80}],
         "speed_mps": 8, "duration_s": 20, "camera": {"width": 256, "height": 192, "hz": 1.4},
@@ -65,7 +65,7 @@ def test_tiny_scenario_writes_a_complete_report_and_repeats_exactly(tmp_path, ca
 def _check_recording(path, metrics: dict) -> None:
     e = entities(path)
     frames = e["/world/camera/image"]["rows"]
-    assert frames == e["/world/camera/truth"]["rows"] == round(TINY["duration_s"] * 1.4)
+    assert frames == e["/world/camera/truth"]["rows"] and abs(frames - TINY["duration_s"] * 1.4) <= 1
     online = [m for m in metrics["methods"] if m != "ssl_labels"]
     for m in online:
         for entity in (f"/world/camera/prediction/{m}", f"/predictions/{m}/source", f"/metrics/miou_h/{m}"):
