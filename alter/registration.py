@@ -30,7 +30,7 @@ def register(sweep: LidarSweep, poses: PoseBuffer, T_base_lidar: np.ndarray, con
     if len(p_base) == 0:
         return np.zeros((0, 3))
     span = max(sweep.t_end - sweep.t_start, 1e-9)
-    bins = np.minimum((offs / span * TIME_BINS).astype(np.int64), TIME_BINS - 1)
+    bins = np.clip((offs / span * TIME_BINS).astype(np.int64), 0, TIME_BINS - 1)  # a late or early stamp: the end bins
     t_bins = sweep.t_start + (np.arange(TIME_BINS) + 0.5) / TIME_BINS * span
     pos, rot = poses.interpolate(t_bins)
     return np.einsum("nij,nj->ni", rot[bins], p_base) + pos[bins]

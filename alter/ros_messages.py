@@ -85,32 +85,31 @@ def cloud_arrays(msg, topic: str) -> tuple[np.ndarray, np.ndarray | None, str | 
 
 def sweep_times(stamp: float, raw: np.ndarray | None, field: str | None, datatype: int | None, stamp_at: str,
                 period_s: float, topic: str) -> tuple[float, float, np.ndarray]:
-    """(t_start, t_end, offsets from t_start (N,) float32) of a sweep from its header stamp and raw per-point
-    times. Raw times are read as absolute when they lie near the stamp's epoch (seconds, or nanoseconds for
-    integer fields), else relative to the stamp (seconds for float fields, nanoseconds for integer ones).
-    ``stamp_at``: whether the stamp marks the sweep's start or end; ``period_s``: one revolution."""
+    """(t_start, t_end, offsets from t_start (N,) float32, all >= 0) of a sweep from its header stamp and raw
+    per-point times. Raw times are absolute when they lie near the stamp (seconds, or nanoseconds for integer
+    fields; within an hour), else relative to the stamp (seconds for float fields, nanoseconds for integer
+    ones). ``stamp_at``: whether the stamp marks the sweep's first firing ("start") or its last ("end");
+    ``period_s``: one revolution. A sweep spans at least one period."""
     if raw is None or len(raw) == 0:
         t0 = stamp if stamp_at == "start" else stamp - period_s
         return t0, t0 + period_s, np.zeros(0 if raw is None else len(raw), np.float32)
     integer = datatype in (1, 2, 3, 4, 5, 6)
     scale = 1e-9 if integer or float(np.max(np.abs(raw))) > 1e15 else 1.0
-    absolute = abs(float(np.median(raw)) * scale - stamp) < 3600.0 and stamp > 3600.0
+    absolute = abs(float(np.median(raw)) * scale - stamp) < 3600.0 and abs(stamp) > 3600.0
     rel = raw * scale - stamp if absolute else raw * scale
     if not np.all(np.isfinite(rel)):
         raise LogError(f"{topic}: per-point field {field} holds non-finite times")
-    span = float(rel.max() - rel.min())
-    if span > 2.0:
+    lo = float(rel.min())
+    offsets = rel - lo if lo else rel
+    span = float(offsets.max())
+    if span > max(2.0, 1.5 * period_s):
         raise LogError(f"{topic}: per-point times of field {field} span {span:.3g} s in one sweep (expected "
-                       "about one revolution); is the field in another unit?")
-    if stamp_at == "end" and rel.max() <= 0:
-        t_end = stamp
-        t_start = t_end - period_s
-        return t_start, t_end, (rel + period_s).astype(np.float32)
-    if stamp_at == "end":  # times count from the sweep's first firing, the stamp is its last
-        t_end = stamp
-        return t_end - period_s, t_end, rel.astype(np.float32)
-    low = min(0.0, float(rel.min()))
-    return stamp + low, stamp + low + period_s, (rel - low).astype(np.float32) if low else rel.astype(np.float32)
+                       f"about one revolution, {period_s:.3g} s); is the field in another unit?")
+    if stamp_at == "end" and lo >= 0:  # times count from the first firing, the stamp is the last one
+        t_start = stamp - (span if span > 0.5 * period_s else period_s)
+    else:  # times relative to the stamp, wherever it lies in the sweep
+        t_start = stamp + lo
+    return t_start, t_start + max(period_s, span), offsets.astype(np.float32)
 
 
 def image_rgb(msg, msgtype: str, topic: str) -> np.ndarray:
@@ -137,15 +136,22 @@ def image_rgb(msg, msgtype: str, topic: str) -> np.ndarray:
     return rgb
 
 
-def intrinsics(info, topic: str) -> tuple[np.ndarray, int, int]:
-    """CameraInfo's K in our convention (pixel u spans [u, u+1), so the principal point moves by +0.5) and the
-    image size (width, height) it was calibrated for."""
-    K = np.asarray(getattr(info, "k", getattr(info, "K", None)), float).reshape(3, 3).copy()
+def intrinsics(info, topic: str, rectified: bool = False) -> tuple[np.ndarray, int, int]:
+    """CameraInfo's intrinsics in our convention (pixel u spans [u, u+1), so the principal point moves by +0.5)
+    and the image size (width, height) it was calibrated for: K for raw images without distortion, P's left
+    3x3 for ``rectified`` ones (image_proc's ``image_rect``, whose D describes the raw image)."""
+    if not (int(info.width) > 0 and int(info.height) > 0):
+        raise LogError(f"{topic}: CameraInfo of {info.width}x{info.height} pixels")
+    if rectified:
+        K = np.asarray(getattr(info, "p", getattr(info, "P", None)), float).reshape(3, 4)[:, :3].copy()
+    else:
+        K = np.asarray(getattr(info, "k", getattr(info, "K", None)), float).reshape(3, 3).copy()
     if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or not np.allclose(K[2], [0, 0, 1]):
-        raise LogError(f"{topic}: CameraInfo K {K.reshape(-1).tolist()} is not a pinhole matrix")
+        raise LogError(f"{topic}: CameraInfo {'P' if rectified else 'K'} {K.reshape(-1).tolist()} is not a "
+                       "pinhole matrix")
     d = np.asarray(getattr(info, "d", getattr(info, "D", [])), float)
-    if len(d) and np.any(np.abs(d) > 1e-6):
-        raise LogError(f"{topic}: distorted images (D = {d.tolist()}) are not read; rectify them first "
-                       "(image_proc) and name the rectified topic")
+    if not rectified and len(d) and np.any(np.abs(d) > 1e-6):
+        raise LogError(f"{topic}: distorted images (D = {d.tolist()}) are not read; name the rectified image "
+                       "topic (image_proc's image_rect) and pass --rectified")
     K[:2, 2] += 0.5
     return K, int(info.width), int(info.height)

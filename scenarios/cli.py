@@ -244,7 +244,7 @@ def _record(args: argparse.Namespace) -> int:
     if args.out is None and args.bag is None and args.rerun is None:
         raise ValueError("record: name an output: --out DIR (a sensor log), --bag DIR (a ROS 2 bag), --rerun "
                          "FILE.rrd, or several")
-    if args.out is not None and args.bag is not None and Path(args.out).absolute() == Path(args.bag).absolute():
+    if args.out is not None and args.bag is not None and Path(args.out).resolve() == Path(args.bag).resolve():
         raise ValueError(f"record: --out and --bag name the same directory ({args.out}); name two")
     route = _drive_world(args.biome, args.seconds, args.seed,
                          f"--seconds {args.seconds:g} at --speed {args.speed:g} m/s", speed_mps=args.speed)
@@ -345,6 +345,9 @@ def _replay(args: argparse.Namespace) -> int:
     from scenarios.replay import ReplaySettings, is_bag
 
     source_path = Path(args.source)
+    out, src = Path(args.out).resolve(), source_path.resolve()
+    if out == src or src in out.parents or out in src.parents:
+        raise ValueError(f"--out {args.out}: is, holds or lies inside the replayed {args.source}; name another")
     check_output_dir(Path(args.out), args.overwrite)
     settings = ReplaySettings(profile=args.profile, steps_per_cycle=args.steps, seed=args.seed,
                               image_size=args.image_size)
@@ -356,6 +359,7 @@ def _replay(args: argparse.Namespace) -> int:
 
         source = BagLog(source_path, BagTopics(args.lidar, args.camera, args.odom, args.camera_info),
                         BagOptions(cloud_stamp=args.cloud_stamp, sweep_period_s=args.sweep_period,
+                                   rectified=args.rectified,
                                    extrinsics=None if args.extrinsics is None else Path(args.extrinsics)))
     else:
         from alter.log import SensorLog

@@ -251,8 +251,11 @@ def _add_replay(sub) -> None:
                     help="bag: CameraInfo topic (default: the camera topic's sibling camera_info)")
     rp.add_argument("--extrinsics", default=None, metavar="FILE",
                     help="bag: YAML/JSON with T_base_lidar and/or T_base_camera (4x4), instead of /tf_static")
-    rp.add_argument("--cloud-stamp", choices=("start", "end"), default="start",
-                    help="bag: what a cloud's header stamp marks, the sweep's first or last firing (default start)")
+    rp.add_argument("--cloud-stamp", choices=("auto", "start", "end"), default="auto",
+                    help="bag: what a cloud's header stamp marks, the sweep's first or last firing (default: told "
+                         "from when the clouds arrived)")
+    rp.add_argument("--rectified", action="store_true",
+                    help="bag: the images are rectified (image_rect): intrinsics from CameraInfo's P, D ignored")
     rp.add_argument("--sweep-period", type=_number(float, 0.01, 1.0), default=None,
                     help="bag: seconds per LiDAR revolution (default: the clouds' median interval)")
     rp.add_argument("--image-size", type=_image_size, default=None, metavar="WxH",

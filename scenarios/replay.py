@@ -136,7 +136,8 @@ def _summary(source, settings: ReplaySettings, size, frames: list[dict], labels:
     return {"source": str(getattr(source, "path", "")), "kind": "ros-bag" if hasattr(source, "topics") else "log",
             "settings": asdict(settings) | {"image_size": list(size)},
             "duration_s": round(source.duration_s, 3), "wall_s": round(wall_s, 1), "machine": platform.machine(),
-            "skipped_images": getattr(source, "skipped_images", 0),
+            "dropped": dict(getattr(source, "dropped", {})), "bag": dict(getattr(source, "meta", {})) if
+            hasattr(source, "topics") else None,
             "lidar_fallback_fraction": round(sources.count(LIDAR) / max(len(sources), 1), 4),
             "heads_created": learner.ensemble.next_id,
             "cycles": [{"t": round(c.t_ready, 2), "head": c.head_id, "new": c.new_head,

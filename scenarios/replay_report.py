@@ -38,7 +38,7 @@ def _markdown(s: dict) -> str:
     settings = s["settings"]
     return f"""# Replay of {s['source']}
 
-{s['kind']}, {s['duration_s']:.1f} s of odometry; {len(frames)} images ({s['skipped_images']} skipped: no pose),
+{s['kind']}, {s['duration_s']:.1f} s of odometry; {len(frames)} images; left out: {_dropped(s)};
 {len(s['labels'])} near-to-far labels; images at {settings['image_size'][0]}x{settings['image_size'][1]};
 selection profile {settings['profile']}, {settings['steps_per_cycle']} training steps per cycle, seed
 {settings['seed']}. Replayed in {s['wall_s']:.0f} s of wall time. No truth: nothing here is scored.
@@ -58,6 +58,13 @@ Files: `labels/NNNNNN.npz` (t, cost: float32 (H,W), NaN unlabelled), `prediction
 image's top part, float32, NaN not predicted) with the image as `predictions/NNNNNN.jpg`, and `replay.json`
 (settings, cycles, and per frame its time, source and coverage).
 """
+
+
+def _dropped(s: dict) -> str:
+    why = {"odometry": "odometry samples not after the last", "lidar": "sweeps logged before the first odometry",
+           "camera": "images with no pose"}
+    parts = [f"{n} {why[k]}" for k, n in s.get("dropped", {}).items() if n]
+    return ", ".join(parts) or "nothing"
 
 
 def _plot_timeline(path: Path, s: dict) -> None:

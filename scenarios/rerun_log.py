@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import time
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -96,20 +97,21 @@ class RerunLog:
 
         self.rr, self.path = rr, Path(path)
         self.tmp = self.path.with_name(f".{self.path.name}.partial")
-        self.rec = rr.RecordingStream(RRD_APP, recording_id=name)
+        self.rec = rr.RecordingStream(RRD_APP, recording_id=str(uuid.uuid4()))  # two files never merge into one
+        self.rec.send_recording_name(name)
         self.rec.save(str(self.tmp))  # renamed to ``path`` when closed: a file at ``path`` is whole
         self.wall_s = 0.0
         self.rings = ring_colours()
         self._next_voxels = 0.0
         self._pinhole: tuple | None = None
         self.now = 0.0
+        """The simulated time of the last measurement logged (s)."""
         self.rec.send_blueprint(layout(methods))
         self.rec.log("/", rr.AnnotationContext(CLASSES), static=True)
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     def _at(self, t: float) -> None:
-        self.now = float(t)
-        self.rec.set_time(TIMELINE, duration=self.now)
+        self.rec.set_time(TIMELINE, duration=float(t))
 
     # --- what a drive holds ---------------------------------------------------------------------------------
 
@@ -142,6 +144,7 @@ class RerunLog:
         """One measurement as the drive delivered it (odometry, a sweep, a camera frame with its truth); with
         the run's pipeline, the voxel map's cost every ``VOXEL_EVERY_S``."""
         t0 = time.perf_counter()
+        self.now = float(t)
         self._at(t)
         rr = self.rr
         if m.sensor == "odometry":

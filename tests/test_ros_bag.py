@@ -88,15 +88,39 @@ OUSTER = (("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("intensity", 16, 7), ("t", 20,
 """An Ouster driver's point layout (48-byte points, padding included): ``t`` is nanoseconds after the stamp."""
 
 
-def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True) -> None:
-    """The log as a ROS 1 bag with another tool's names and layouts: what a real vehicle's bag looks like."""
+VELODYNE_END = (("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("intensity", 12, 7), ("ring", 16, 4), ("time", 18, 7))
+"""velodyne_pointcloud's layout as its ROS 1 driver stamps it: the stamp at the last packet, ``time`` in seconds
+from the first firing."""
+
+
+def _cloud_record(m: LidarSweep, stamp_end: bool) -> tuple[np.ndarray, tuple, int]:
+    layout, step = (VELODYNE_END, 22) if stamp_end else (OUSTER, 48)
+    formats = {7: "<f4", 6: "<u4", 4: "<u2"}
+    rec = np.zeros(len(m.points_lidar), np.dtype({"names": [f[0] for f in layout], "offsets": [f[1] for f in layout],
+                                                   "formats": [formats[f[2]] for f in layout], "itemsize": step}))
+    for i, a in enumerate("xyz"):
+        rec[a] = m.points_lidar[:, i]
+    if stamp_end:
+        rec["time"] = m.time_offset_s
+    else:
+        rec["t"] = np.round(m.time_offset_s.astype(np.float64) * 1e9)
+    return rec, layout, step
+
+
+def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True, epoch: float = 0.0,
+                       utm: tuple = (0.0, 0.0, 0.0), stamp_end: bool = False, odometry_from_s: float = 0.0) -> None:
+    """The log as a ROS 1 bag with another tool's names and layouts: what a real vehicle's bag looks like;
+    optionally with wall-clock stamps (``epoch`` s added), UTM-sized positions, clouds stamped at their end and
+    odometry that starts late (clouds before it)."""
     store = get_typestore(Stores.ROS1_NOETIC)
     store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
     T = store.types
 
     def header(t, frame, seq=0):
-        return T["std_msgs/msg/Header"](seq=seq, stamp=T["builtin_interfaces/msg/Time"](sec=int(t), nanosec=round(
-            (t - int(t)) * 1e9)), frame_id=frame)
+        n = round((t + epoch) * 1e9)
+        return T["std_msgs/msg/Header"](seq=seq, stamp=T["builtin_interfaces/msg/Time"](sec=n // 10**9,
+                                                                                       nanosec=n % 10**9),
+                                        frame_id=frame)
 
     def tf(parent, child, M):
         q = Rotation.from_matrix(M[:3, :3]).as_quat()
@@ -119,7 +143,7 @@ def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True) -> N
              "tf": w.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=store)}
 
         def put(key, t, msg):
-            w.write(c[key], round(t * 1e9), store.serialize_ros1(msg, msg.__msgtype__))
+            w.write(c[key], round((t + epoch) * 1e9), store.serialize_ros1(msg, msg.__msgtype__))
 
         statics = [tf("base_link", "cam_front", T_base_camera)]
         if extrinsics_on_tf:
@@ -128,7 +152,10 @@ def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True) -> N
         put("tf", log.odometry["t"][0], T["tf2_msgs/msg/TFMessage"](transforms=statics))
         for m in log.messages():
             if isinstance(m, PoseStamped):
-                M = m.pose_base_in_world
+                if m.t < odometry_from_s:
+                    continue
+                M = m.pose_base_in_world.copy()
+                M[:3, 3] += utm
                 q = Rotation.from_matrix(M[:3, :3]).as_quat()
                 point, quat, vec = (T[f"geometry_msgs/msg/{k}"] for k in ("Point", "Quaternion", "Vector3"))
                 pose = T["geometry_msgs/msg/Pose"](position=point(x=M[0, 3], y=M[1, 3], z=M[2, 3]),
@@ -139,16 +166,12 @@ def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True) -> N
                     pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
                     twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36))))
             elif isinstance(m, LidarSweep):
-                rec = np.zeros(len(m.points_lidar), np.dtype({
-                    "names": [f[0] for f in OUSTER], "offsets": [f[1] for f in OUSTER], "itemsize": 48,
-                    "formats": ["<f4", "<f4", "<f4", "<f4", "<u4", "<u2", "<u2", "<u2", "<u4"]}))
-                for i, a in enumerate("xyz"):
-                    rec[a] = m.points_lidar[:, i]
-                rec["t"] = np.round(m.time_offset_s.astype(np.float64) * 1e9)
-                fields = [T["sensor_msgs/msg/PointField"](name=n, offset=o, datatype=d, count=1) for n, o, d in OUSTER]
+                rec, layout, step = _cloud_record(m, stamp_end)
+                fields = [T["sensor_msgs/msg/PointField"](name=n, offset=o, datatype=d, count=1) for n, o, d in layout]
+                stamp = m.t_start + float(m.time_offset_s.max()) if stamp_end else m.t_start
                 put("pc", m.t_end, T["sensor_msgs/msg/PointCloud2"](
-                    header=header(m.t_start, "os1"), height=1, width=len(rec), fields=fields, is_bigendian=False,
-                    point_step=48, row_step=48 * len(rec), data=rec.view(np.uint8).reshape(-1), is_dense=True))
+                    header=header(stamp, "os1"), height=1, width=len(rec), fields=fields, is_bigendian=False,
+                    point_step=step, row_step=step * len(rec), data=rec.view(np.uint8).reshape(-1), is_dense=True))
             else:
                 K = m.K.copy()
                 K[:2, 2] -= 0.5
@@ -185,6 +208,24 @@ def test_a_ros1_bag_from_another_tool_replays(log_and_bag, tmp_path, capsys):
         assert cv2.imread(str(tmp_path / "out" / name)).std() > 10
 
 
+def test_a_bag_with_wall_clock_stamps_utm_positions_and_end_stamped_clouds_replays(log_and_bag, tmp_path):
+    """Stamps near 1.7e9 s, positions 5,000 km from the origin, clouds stamped at their last firing (told from
+    their arrival) and odometry that starts after the first clouds: the labels are the native log's, but for the
+    two sweeps left out and float rounding (the world is moved near the origin by whole 10 m)."""
+    log, _ = log_and_bag
+    _write_foreign_bag(log, tmp_path / "field.bag", epoch=1.7e9, utm=(500_000.0, 5_400_000.0, 300.0),
+                       stamp_end=True, odometry_from_s=0.25)
+    bag = BagLog(tmp_path / "field.bag", BagTopics(*FOREIGN[1::2]))
+    assert bag.cloud_stamp == "end" and np.linalg.norm(bag.origin) > 5e6
+    field, native = _replayed(bag, tmp_path / "field"), _replayed(log, tmp_path / "native")
+    assert field["dropped"]["lidar"] == 2 and len(field["labels"]) == len(native["labels"]) >= 6
+    agree = []
+    for i in range(len(native["labels"])):
+        x, y = (np.load(tmp_path / d / "labels" / f"{i:06d}.npz")["cost"] for d in ("field", "native"))
+        agree.append(np.mean((np.isfinite(x) == np.isfinite(y)) & ~(np.abs(np.nan_to_num(x - y)) > 1.0)))
+    assert np.mean(agree) > 0.99, agree
+
+
 def test_bad_bags_are_one_line_errors_naming_the_topic(log_and_bag, tmp_path, capsys):
     log, bag = log_and_bag
 
@@ -205,8 +246,12 @@ def test_bad_bags_are_one_line_errors_naming_the_topic(log_and_bag, tmp_path, ca
     assert "no such bag" in error(tmp_path / "missing.bag")
     (tmp_path / "junk.bag").write_bytes(b"not a bag at all")
     assert "not a readable bag" in error(tmp_path / "junk.bag")
-    with pytest.raises(LogError, match="expected start or end"):
+    with pytest.raises(LogError, match="expected auto, start or end"):
         BagLog(bag, OURS, BagOptions(cloud_stamp="middle"))
+    assert main(["replay", str(bag), "--out", str(bag / "replay"), "--quiet"]) == 2  # never inside the input
+    assert "lies inside the replayed" in capsys.readouterr().err
+    (tmp_path / "ext.yaml").write_text("T_base_lidar: [[1, 0, 0, 0], [0, 2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n")
+    assert "not a rigid motion" in error(bag, "--extrinsics", str(tmp_path / "ext.yaml"))
 
 
 @pytest.mark.slow
