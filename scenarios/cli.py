@@ -68,12 +68,13 @@ def _run(args: argparse.Namespace) -> int:
     check_output_dir(out, args.overwrite)
     from scenarios.methods import online
 
-    rerun = _rerun_log(args, f"{sc.name}-seed{sc.seed}", tuple(online(sc.methods)))
+    rerun_path, rerun = _rerun_path(args), None
     from scenarios.runner import run_scenario
 
     print(f"run: '{sc.name}' (seed {sc.seed}), {sc.seconds:.0f} s simulated, methods {', '.join(sc.methods)}",
           flush=True)
     try:
+        rerun = _open_rerun(rerun_path, f"{sc.name}-seed{sc.seed}", tuple(online(sc.methods)))
         metrics = run_scenario(sc, out, str(resolve_scenario_path(args.scenario)), progress=not args.quiet,
                                label_process=args.label_process and rerun is None, rerun=rerun)
     except BaseException:
@@ -90,14 +91,21 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _rerun_log(args: argparse.Namespace, name: str, methods: tuple[str, ...] = ()):
-    """The ``--rerun FILE.rrd`` recording of a command, its output checked first; None without the flag."""
+def _rerun_path(args: argparse.Namespace) -> Path | None:
+    """``--rerun FILE.rrd``, checked before any work; None without the flag."""
     if args.rerun is None:
         return None
     path = Path(args.rerun)
     if path.suffix != ".rrd":
         raise ValueError(f"--rerun {path}: a Rerun recording must be named *.rrd")
     check_output_file(path, args.overwrite, "--rerun")
+    return path
+
+
+def _open_rerun(path: Path | None, name: str, methods: tuple[str, ...] = ()):
+    """The recording at ``path`` (written beside it until closed), or None."""
+    if path is None:
+        return None
     from scenarios.rerun_log import RerunLog
 
     return RerunLog(path, name, methods)
@@ -252,7 +260,7 @@ def _record(args: argparse.Namespace) -> int:
     for flag, path in (("--out", args.out), ("--bag", args.bag)):
         if path is not None:
             check_output_dir(Path(path), args.overwrite, flag)
-    rerun = _rerun_log(args, f"record-{Path(args.biome).stem}-seed{args.seed}")
+    rerun_path, rerun = _rerun_path(args), None
     from tqdm import tqdm
 
     from sim.drive import DriveSpec
@@ -269,6 +277,7 @@ def _record(args: argparse.Namespace) -> int:
     source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,
               "camera_hz": args.hz, "speed_mps": args.speed, "light": args.light}
     try:
+        rerun = _open_rerun(rerun_path, f"record-{Path(args.biome).stem}-seed{args.seed}")
         with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
             written = record_drive(world, spec, args.seconds, None if args.out is None else Path(args.out), source,
                                    progress=lambda t: bar.update(round(t, 1) - bar.n),

@@ -100,6 +100,14 @@ class RerunLog:
         self.rec = rr.RecordingStream(RRD_APP, recording_id=str(uuid.uuid4()))  # two files never merge into one
         self.rec.send_recording_name(name)
         self.rec.save(str(self.tmp))  # renamed to ``path`` when closed: a file at ``path`` is whole
+        try:
+            self._begin(name, methods)
+        except BaseException:
+            self.abort()
+            raise
+
+    def _begin(self, name: str, methods: tuple[str, ...]) -> None:
+        rr = self.rr
         self.wall_s = 0.0
         self.rings = ring_colours()
         self._next_voxels = 0.0

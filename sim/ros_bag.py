@@ -48,10 +48,14 @@ class BagWriter:
         self.tmp = staging_dir(self.out)
         self.store = get_typestore(Stores.ROS2_HUMBLE)
         self.types = self.store.types
-        self.bag = Writer(self.tmp / "rosbag2", version=9, storage_plugin=StoragePlugin.MCAP)
-        for key, value in source.items():
-            self.bag.set_custom_data(f"alter_sim.{key}", str(value))
-        self.bag.open()
+        try:
+            self.bag = Writer(self.tmp / "rosbag2", version=9, storage_plugin=StoragePlugin.MCAP)
+            for key, value in source.items():
+                self.bag.set_custom_data(f"alter_sim.{key}", str(value))
+            self.bag.open()
+        except BaseException:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            raise
         msgtypes = {"lidar": "sensor_msgs/msg/PointCloud2", "camera": "sensor_msgs/msg/Image",
                     "camera_info": "sensor_msgs/msg/CameraInfo", "odometry": "nav_msgs/msg/Odometry",
                     "tf": "tf2_msgs/msg/TFMessage", "tf_static": "tf2_msgs/msg/TFMessage"}
