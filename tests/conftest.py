@@ -47,7 +47,8 @@ def flat_world(tmp_path_factory) -> World:
     return World(WorldSpec(route=route, terrain=TerrainSpec(corridor_m=150.0), texture_px=32, seed=1))
 
 
-LONGEST_FIRST = ("test_regression_gate.py", "test_run_scenario.py", "test_label_worker.py", "test_labels.py")
+LONGEST_FIRST = ("test_regression_gate.py", "test_run_scenario.py", "test_label_worker.py", "test_labels.py",
+                 "test_ros_bag.py")
 """The longest modules, collected first: ``make test`` runs two workers (pytest-xdist, one module at a time
 each), and a long module started last would run on alone."""
 

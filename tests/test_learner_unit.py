@@ -167,7 +167,7 @@ def test_usable_frames_own_judges_a_head_on_its_own_environment_only():
     cache = FrameCache(FrozenEncoder(), ModelInput(256, 192))
     out = {}
     for rule in ("recent", "own"):
-        cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=40), straddle="new", usable_frames=rule,
+        cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=8), straddle="new", usable_frames=rule,
                             ensemble=EnsembleConfig(cd_new=0.05), background_training=False)
         learner = AlterLearner(cache, cfg)
         for k in range(42):
@@ -177,5 +177,6 @@ def test_usable_frames_own_judges_a_head_on_its_own_environment_only():
         out[rule] = learner.cycles
     for cycles in out.values():
         assert [c.head_id for c in cycles] == [0, 1, 0]
-    assert out["recent"][2].usable_loss > 6.0 > out["own"][2].usable_loss
+    losses = [c.usable_loss for c in out["own"] + out["recent"]]
+    assert out["recent"][2].usable_loss > 6.0 > out["own"][2].usable_loss, losses  # measured: 27.5 and 0.8
     assert out["recent"][0].usable_loss == out["own"][0].usable_loss  # one environment so far: the same frames

@@ -36,6 +36,13 @@ def log_and_bag(small_world, tmp_path_factory):
     return SensorLog(log), bag
 
 
+@pytest.fixture(scope="module")
+def native(log_and_bag, tmp_path_factory):
+    """The drive's sensor log replayed once, for every comparison of the module: (directory, summary)."""
+    out = tmp_path_factory.mktemp("native") / "replay"
+    return out, _replayed(log_and_bag[0], out)
+
+
 def _replayed(source, out, steps: int = 5):
     out.mkdir()
     return replay(source, out, ReplaySettings(steps_per_cycle=steps))
@@ -69,13 +76,13 @@ def test_bag_streams_what_the_log_does(log_and_bag):
     assert sum(isinstance(a, CameraImage) for a, _ in pairs) == round(SECONDS * SPEC.camera_hz)
 
 
-def test_bag_replays_to_the_logs_labels_and_predictions_bit_for_bit(log_and_bag, tmp_path):
-    log, bag = log_and_bag
-    a, b = _replayed(log, tmp_path / "log"), _replayed(BagLog(bag, OURS), tmp_path / "bag")
+def test_bag_replays_to_the_logs_labels_and_predictions_bit_for_bit(log_and_bag, native, tmp_path):
+    (native_dir, a), bag = native, log_and_bag[1]
+    b = _replayed(BagLog(bag, OURS), tmp_path / "bag")
     assert a["frames"] == b["frames"] and a["labels"] == b["labels"] and len(a["labels"]) >= 6
     for sub, n in (("labels", len(a["labels"])), ("predictions", len(a["frames"]))):
         for i in range(n):
-            x, y = (np.load(tmp_path / k / sub / f"{i:06d}.npz")["cost"] for k in ("log", "bag"))
+            x, y = (np.load(d / sub / f"{i:06d}.npz")["cost"] for d in (native_dir, tmp_path / "bag"))
             assert np.array_equal(x, y, equal_nan=True), (sub, i)
     last = np.load(tmp_path / "bag" / "labels" / f"{len(a['labels']) - 1:06d}.npz")["cost"]
     assert np.isfinite(last).mean() > 0.05
@@ -190,17 +197,16 @@ def _write_foreign_bag(log: SensorLog, path, extrinsics_on_tf: bool = True, epoc
 FOREIGN = ["--lidar", "/os1/points", "--camera", "/cam_front/image_raw/compressed", "--odom", "/ins/odometry"]
 
 
-def test_a_ros1_bag_from_another_tool_replays(log_and_bag, tmp_path, capsys):
-    log, _ = log_and_bag
+def test_a_ros1_bag_from_another_tool_replays(log_and_bag, native, tmp_path, capsys):
+    log, (native_dir, native) = log_and_bag[0], native
     _write_foreign_bag(log, tmp_path / "drive.bag")
     assert main(["replay", str(tmp_path / "drive.bag"), "--out", str(tmp_path / "out"), "--quiet",
                  "--steps", "5"] + FOREIGN) == 0
     summary = json.loads((tmp_path / "out" / "replay.json").read_text())
-    native = _replayed(log, tmp_path / "native")
     assert [f["t"] for f in summary["frames"]] == [f["t"] for f in native["frames"]]
     assert len(summary["labels"]) == len(native["labels"]) >= 6
     for i in range(len(native["labels"])):  # the same geometry (ns point times, a tf chain): the same labels
-        x, y = (np.load(tmp_path / d / "labels" / f"{i:06d}.npz")["cost"] for d in ("out", "native"))
+        x, y = (np.load(d / "labels" / f"{i:06d}.npz")["cost"] for d in (tmp_path / "out", native_dir))
         both = np.isfinite(x) & np.isfinite(y)
         assert (np.isfinite(x) == np.isfinite(y)).mean() > 0.999 and np.abs(x[both] - y[both]).max() < 1e-3
     assert "LiDAR served 100.0% of the frames" in (tmp_path / "out" / "report.md").read_text()  # 9 s: no head yet
@@ -208,7 +214,7 @@ def test_a_ros1_bag_from_another_tool_replays(log_and_bag, tmp_path, capsys):
         assert cv2.imread(str(tmp_path / "out" / name)).std() > 10
 
 
-def test_a_bag_with_wall_clock_stamps_utm_positions_and_end_stamped_clouds_replays(log_and_bag, tmp_path):
+def test_a_bag_with_wall_clock_stamps_utm_positions_and_end_stamped_clouds_replays(log_and_bag, native, tmp_path):
     """Stamps near 1.7e9 s, positions 5,000 km from the origin, clouds stamped at their last firing (told from
     their arrival) and odometry that starts after the first clouds: the labels are the native log's, but for the
     two sweeps left out and float rounding (the world is moved near the origin by whole 10 m)."""
@@ -217,11 +223,11 @@ def test_a_bag_with_wall_clock_stamps_utm_positions_and_end_stamped_clouds_repla
                        stamp_end=True, odometry_from_s=0.25)
     bag = BagLog(tmp_path / "field.bag", BagTopics(*FOREIGN[1::2]))
     assert bag.cloud_stamp == "end" and np.linalg.norm(bag.origin) > 5e6
-    field, native = _replayed(bag, tmp_path / "field"), _replayed(log, tmp_path / "native")
+    (native_dir, native), field = native, _replayed(bag, tmp_path / "field")
     assert field["dropped"]["lidar"] == 2 and len(field["labels"]) == len(native["labels"]) >= 6
     agree = []
     for i in range(len(native["labels"])):
-        x, y = (np.load(tmp_path / d / "labels" / f"{i:06d}.npz")["cost"] for d in ("field", "native"))
+        x, y = (np.load(d / "labels" / f"{i:06d}.npz")["cost"] for d in (tmp_path / "field", native_dir))
         agree.append(np.mean((np.isfinite(x) == np.isfinite(y)) & ~(np.abs(np.nan_to_num(x - y)) > 1.0)))
     assert np.mean(agree) > 0.99, agree
 
