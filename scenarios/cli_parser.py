@@ -100,7 +100,7 @@ def _add_run(sub) -> None:
                    help="label in a process beside the loop (same metrics; faster with 2 cores or more; not "
                         "with --rerun, which logs the voxel map from this process)")
     r.add_argument("--rerun", default=None, metavar="FILE.rrd",
-                   help="also write the run as a Rerun recording (README: Rerun recordings)")
+                   help="also write the run as a Rerun recording (docs/rerun.md)")
     r.set_defaults(handler="run")
 
 
@@ -145,7 +145,7 @@ def _add_record(sub) -> None:
     _outputs(rec, None, "log directory (docs/log-format.md); any of --out, --bag, --rerun")
     rec.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also write the drive as a Rerun recording")
     rec.add_argument("--bag", default=None, help="also (or only) write the drive as a ROS 2 bag directory (MCAP; "
-                                                  "README: ROS bags)")
+                                                  "docs/ros-bags.md)")
     rec.add_argument("--seed", type=SEED, default=0, help="world and sensor seed")
     rec.add_argument("--width", type=_number(int, 16, 2048), default=512, help="image width (pixels)")
     rec.add_argument("--height", type=_number(int, 16, 2048), default=384, help="image height (pixels)")

@@ -1,7 +1,7 @@
 """A drive or a run as one Rerun recording (``.rrd``) on a ``sim_time`` timeline: the world and the ATV in 3-D,
 the vehicle's pose, the camera (pinhole, image, truth classes), every LiDAR sweep in the world frame by laser
 id, the near-to-far labels as they arrive, the voxel map's cost, each method's prediction and source, per-frame
-mIoU-H and the fault windows. Entity paths are listed in README "Rerun recordings". Logging only reads: it
+mIoU-H and the fault windows. Entity paths are listed in docs/rerun.md. Logging only reads: it
 changes no metric (tests/test_rerun_log.py)."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Recording a drive as a ROS 2 bag (MCAP storage, ``rosbags``; no ROS install), with the standard messages a
 vehicle's drivers publish: ``sensor_msgs/msg/PointCloud2`` laid out as a VLP-32C driver's (x, y, z, intensity,
 ring, per-point time), ``sensor_msgs/msg/Image`` with ``CameraInfo``, ``nav_msgs/msg/Odometry`` and the
-sensor extrinsics on ``/tf_static``. Topics, frames and fields are in README "ROS bags"; each message is
+sensor extrinsics on ``/tf_static``. Topics, frames and fields are in docs/ros-bags.md; each message is
 logged at the instant it was delivered. Written into a hidden sibling of DIR and renamed when whole."""
 
 from __future__ import annotations
