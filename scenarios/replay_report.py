@@ -13,13 +13,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from scenarios.metrics import classes  # noqa: E402
-from scenarios.palette import TRAV_RGB  # noqa: E402
+from scenarios.palette import classes_rgb  # noqa: E402
 
 
 def cost_rgb(cost: np.ndarray) -> np.ndarray:
     """Cost classes in the reports' colours (green low, yellow medium, red high), white where there is none."""
-    cls = classes(cost)
-    return np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8)
+    return classes_rgb(classes(cost))
 
 
 def write_replay_report(out: Path, summary: dict, n_samples: int = 4) -> None:

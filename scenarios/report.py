@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 
 from scenarios.methods import COLOURS, LABELS, METHODS, online  # noqa: E402
 from scenarios.metrics import classes  # noqa: E402
-from scenarios.palette import TRAV_RGB  # noqa: E402
+from scenarios.palette import classes_rgb  # noqa: E402
 from scenarios.schema import Scenario  # noqa: E402
 from sim.world.classes import Traversability  # noqa: E402
 
@@ -224,7 +224,7 @@ NOT_SCORED_RGB = np.array([150, 150, 150], np.uint8)
 def class_rgb(cls: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Classes (0 low, 1 medium, 2 high, others none) in the truth's colours, white where there are none and
     grey where the truth is never scored (so the sky is not drawn as low cost)."""
-    rgb = np.where((cls < 3)[..., None], TRAV_RGB[np.minimum(cls, 2)], 255).astype(np.uint8)
+    rgb = classes_rgb(cls)
     rgb[truth[: cls.shape[0]] == Traversability.IGNORE] = NOT_SCORED_RGB
     return rgb
 
