@@ -17,6 +17,20 @@ from sim.world.terrain import TerrainSpec  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
 single_threaded_blas()  # as the command line runs, so the tests time and compute what users get
+
+
+def _share_the_cores_among_workers() -> None:
+    """Under pytest-xdist, torch's pool gets this worker's share of the cores: two workers with a thread per core
+    each oversubscribe the machine, and torch's spinning threads then took twice as long (a trainer test beside a
+    calibration test: 15.6 s with two threads each, 8.0 s with one, on 2 cores)."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if workers > 1:
+        import torch
+
+        torch.set_num_threads(max(1, (os.cpu_count() or 1) // workers))
+
+
+_share_the_cores_among_workers()
 # make test draws the same fuzzed inputs every run, so CI cannot pass or fail by the luck of the draw; make fuzz
 # (HYPOTHESIS_PROFILE=explore) draws new ones each run to find what the fixed draw misses.
 settings.register_profile("ci", derandomize=True, database=None)
