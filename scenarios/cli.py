@@ -10,6 +10,7 @@ from pathlib import Path
 
 from scenarios.cli_gate import gate_command
 from scenarios.cli_parser import build_parser
+from scenarios.cli_sweep import sweep_command
 from sim.output_dir import check_output_dir, check_output_file, write_atomically, write_file_atomically
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
@@ -233,14 +234,21 @@ def _tables(args: argparse.Namespace) -> int:
     sweep.validate(table_scenarios(tables))  # before anything is written
     if not args.tables_only and (args.overwrite or not out.exists() or not any(out.iterdir())):
         fresh_dir(out)
+    from scenarios.sweep_backends import make_backend
+
+    if args.address is not None and args.backend != "ray":
+        raise ValueError("--address: only with --backend ray")
+    backend = make_backend(args.backend, args.workers, args.address) if not args.tables_only else None
     try:
-        path = run_tables(sweep, args.workers, out, tables=tables, run=not args.tables_only)
+        path = run_tables(sweep, args.workers, out, tables=tables, run=not args.tables_only, backend=backend)
         if earlier is not None:
             from scenarios.table_compare import compare_md
 
             (out / "compare.md").write_text(compare_md(earlier, out / "tables.json"))
     finally:
         mark(out)  # the marker lists every run so far: --resume and --overwrite may use the directory again
+        if backend is not None:
+            backend.close()
     print(path.read_text())
     if earlier is not None:
         print((out / "compare.md").read_text().splitlines()[0])
@@ -391,7 +399,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 HANDLERS = {"preview": _preview, "labels": _labels, "run": _run, "list": _list, "tables": _tables, "record": _record,
             "distances": _distances, "calibrate": _calibrate, "gate": gate_command, "bench": _bench,
-            "replay": _replay}
+            "replay": _replay, "sweep": sweep_command}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -134,7 +134,30 @@ def _add_tables(sub) -> None:
                     help="run nothing: write the tables of the runs in --out so far (a sweep under way)")
     tb.add_argument("--ensemble", action="store_true",
                     help="add the model-selection scenarios' table (out and back, a new biome, fog)")
+    _backend_flags(tb)
     tb.set_defaults(handler="tables")
+
+
+def _backend_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: processes on this machine (default); ray: tasks on a Ray cluster (pip install "
+                        "'alter-sim[ray]'; docs/scale-out.md)")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="ray: the cluster to join (e.g. 10.0.0.5:6379, or 'auto'); default: start Ray here")
+
+
+def _add_sweep(sub) -> None:
+    sw = sub.add_parser("sweep", help="run a sweep file (scenarios x seeds x parameter values) and tabulate it")
+    sw.add_argument("spec", help="a sweep YAML file, or the name of one in sweeps/ (e.g. robustness)")
+    _outputs(sw, None, "output directory (default out/sweeps/NAME; its runs/ are kept: see --resume)")
+    sw.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
+    sw.add_argument("--report-only", action="store_true",
+                    help="run nothing: write sweep.md of the runs in --out so far (a sweep under way)")
+    sw.add_argument("--workers", type=_number(int, 1, 256), default=None,
+                    help="local: runs at once (default: this machine's CPUs over the sweep's cpus_per_run)")
+    _backend_flags(sw)
+    sw.add_argument("--quiet", action="store_true", help="no progress bar, no tables printed")
+    sw.set_defaults(handler="sweep")
 
 
 def _add_record(sub) -> None:
@@ -272,6 +295,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="alter-sim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances,
-                _add_calibrate, _add_gate, _add_bench, _add_replay):
+                _add_calibrate, _add_gate, _add_bench, _add_replay, _add_sweep):
         add(sub)
     return parser

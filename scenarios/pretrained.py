@@ -70,6 +70,14 @@ def biome_digests(sources: list[Scenario]) -> dict[str, str]:
     return {name: hashlib.sha256(path.read_bytes()).hexdigest() for name, path in sorted(paths.items())}
 
 
+def heads_file(names: list[str], cache: FrameCache, config: LearnerConfig,
+               labels: AlterLabelConfig = AlterLabelConfig()) -> Path:
+    """Where the cache keeps the heads pretrained on the named scenarios with these settings."""
+    sources = [load_scenario(n) for n in names]
+    key = heads_key(sources, config, (cache.input.width, cache.input.height), cache.device, labels)
+    return cache_dir() / "heads" / f"{'+'.join(s.name for s in sources)}-{key}.pt"
+
+
 def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
                      log: Callable[[str], None] = print, show_progress: bool = True,
                      labels: AlterLabelConfig = AlterLabelConfig()) -> list[Head]:
@@ -78,8 +86,7 @@ def pretrained_heads(names: list[str], cache: FrameCache, config: LearnerConfig,
     named scenarios give only the drives."""
     sources = [load_scenario(n) for n in names]
     size = (cache.input.width, cache.input.height)
-    key = heads_key(sources, config, size, cache.device, labels)
-    path = cache_dir() / "heads" / f"{'+'.join(s.name for s in sources)}-{key}.pt"
+    path = heads_file(names, cache, config, labels)
     if path.is_file():
         try:
             heads, _ = load_heads(path, config.decoder_widths, size)

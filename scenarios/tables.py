@@ -1,4 +1,4 @@
-"""``alter-sim tables``: the catalog over K seeds on W local processes, then the paper's Tables I-III with the
+"""``alter-sim tables``: the catalog over K seeds on W local processes (or Ray), then the paper's Tables I-III with the
 mean, standard deviation and 95% interval over seeds, and the paper's orderings marked where the intervals
 separate. Every run lands atomically in its own directory and a run whose ``metrics.json`` exists is never
 redone, so an interrupted sweep resumes where it stopped."""
@@ -6,10 +6,8 @@ redone, so an interrupted sweep resumes where it stopped."""
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -113,39 +111,8 @@ def _threads(workers: int) -> int:
     return max(1, (os.cpu_count() or 2) // workers)
 
 
-def _run_one(name: str, seed: int, out: str, threads: int, overrides: dict | None) -> str:
-    import torch
-
-    from scenarios.blas_threads import single_threaded_blas
-    from scenarios.runner import run_scenario
-
-    torch.set_num_threads(threads)
-    single_threaded_blas()
-    sc = load_scenario(name, seed=seed, overrides=overrides)
-    run_scenario(sc, Path(out), name, progress=False)
-    return out
-
-
-def _heads_one(names: tuple[str, ...], threads: int, like: str, seed: int, overrides: dict | None) -> str:
-    import torch
-
-    from alter.model.encoder import FrozenEncoder
-    from alter.model.frame_cache import FrameCache, ModelInput
-    from scenarios.blas_threads import single_threaded_blas
-    from scenarios.pretrained import pretrained_heads
-    from scenarios.runner import pretrain_config
-    from scenarios.world_setup import label_config_for
-
-    torch.set_num_threads(threads)
-    single_threaded_blas()
-    sc = load_scenario(like, seed=seed, overrides=overrides)
-    cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
-    pretrained_heads(list(names), cache, pretrain_config(sc), lambda s: None, False, label_config_for(sc))
-    return f"{'+'.join(names)} (seed {seed})"
-
-
 def run_tables(sweep: Sweep, workers: int, out: Path, log=print, tables: dict | None = None,
-               run: bool = True) -> Path:
+               run: bool = True, backend=None) -> Path:
     """Run what is missing, then write ``tables.md`` and ``tables.json`` in ``out``. ``tables`` maps a
     title to (scenario names or paths, metric keys); the paper's three by default. ``run=False`` writes
     the tables of the runs done so far (a sweep still under way), saying how many are missing."""
@@ -162,7 +129,7 @@ def run_tables(sweep: Sweep, workers: int, out: Path, log=print, tables: dict | 
     log(f"tables: {len(todo) - len(missing)} of {len(todo)} runs done already, {len(missing)} to run on {workers} "
         f"process(es)" if run else f"tables: {len(todo) - len(missing)} of {len(todo)} runs done; tables of those")
     if run and missing:
-        _run_missing(missing, workers, over, log)
+        _run_missing(missing, workers, over, log, backend)
     return write_tables(todo, out, tables)
 
 
@@ -170,29 +137,19 @@ def table_scenarios(tables: dict) -> list[str]:
     return sorted({n for scen, _ in tables.values() for n in scen})
 
 
-def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict | None, log) -> None:
-    """Seed by seed: that seed's pretrained heads first (each set once, in parallel), then its runs."""
-    threads, done = _threads(workers), 0
-    # spawn, not fork: a forked child of a process whose torch / Open3D thread pools are running can deadlock
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        for seed in sorted({s for _, s, _ in missing}):
-            wave = [t for t in missing if t[1] == seed]
-            loaded = [(load_scenario(n, seed=s, overrides=over), n, s) for n, s, _ in wave]
-            heads = {_heads_key(sc): (n, s) for sc, n, s in loaded if sc.pretrained}
-            for f in as_completed([pool.submit(_heads_one, k[0], threads, *v, over) for k, v in heads.items()]):
-                log(f"tables: pretrained heads ready: {f.result()}")
-            futures = {pool.submit(_run_one, n, s, str(d), threads, over): (n, s) for n, s, d in wave}
-            for f in as_completed(futures):
-                f.result()
-                done += 1
-                log(f"tables: [{done}/{len(missing)}] {futures[f][0]} seed {futures[f][1]} done")
+def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict | None, log, backend) -> None:
+    """On the sweep executor (``scenarios/sweep_exec.py``): each set of pretrained heads once, then the runs,
+    seed by seed in submission order, streamed back as they finish."""
+    from scenarios.sweep_backends import LocalBackend
+    from scenarios.sweep_exec import execute
+    from scenarios.sweep_spec import RunSpec
 
-
-def _heads_key(sc) -> tuple:
-    """What makes two runs' pretrained heads the same (built once, before the runs that share them): the seed
-    too, as it seeds pretraining."""
-    return (tuple(sc.pretrained), sc.seed, sc.selection.cd_new, sc.selection.cd_lidar, sc.camera.width,
-            sc.camera.height)
+    runs = [RunSpec(n, s, (), over or {}, d.name) for n, s, d in missing]
+    result = execute(runs, missing[0][2].parent.parent, backend or LocalBackend(workers), _threads(workers), log,
+                     progress=False)
+    if result.failed:
+        raise RuntimeError(f"tables: {len(result.failed)} run(s) failed ({', '.join(sorted(result.failed))}); the "
+                           f"errors are in errors/; the rest are kept: --resume runs those again")
 
 
 def interval(vals: list[float]) -> tuple[float, float] | None:
@@ -217,7 +174,7 @@ def mean_std(vals) -> str:
     return f"{np.mean(vals):.3f} ± {np.std(vals):.3f}"
 
 
-def _cell(vals: list[float], mark: str) -> str:
+def cell(vals: list[float], mark: str) -> str:
     if not vals:
         return "-"
     ci = interval(vals)
@@ -245,7 +202,7 @@ def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, da
                 vals = values(method, s, m)
                 data.setdefault(title, {}).setdefault(method, {})[f"{s}.{m}"] = vals
                 ranked = method not in ("alter", *REFERENCES) and m not in UNRANKED and "alter" in methods
-                cells.append(_cell(vals, ordering_mark(values("alter", s, m), vals) if ranked else ""))
+                cells.append(cell(vals, ordering_mark(values("alter", s, m), vals) if ranked else ""))
         lines.append(f"| {LABELS[method]} | " + " | ".join(cells) + " |")
     return lines + ["", ORDERING_LEGEND, ""]
 
