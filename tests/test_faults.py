@@ -43,7 +43,8 @@ def _odom(t: float) -> OdometrySample:
 
 @pytest.mark.parametrize("kind", sorted(CAMERA_FAULTS))
 def test_camera_fault_changes_frames_only_in_its_window(kind):
-    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.8}], seed=3)
+    sev = 1.0 if kind in INTERMITTENT else 0.8  # below 1 these act on a random share of the frames
+    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": sev}], seed=3)
     changed = []
     for t in TIMES:
         before = _frame(t)
@@ -81,14 +82,15 @@ def test_camera_fault_effects():
 
 @pytest.mark.parametrize("kind", sorted(set(LIDAR_FAULTS) - {"scan_delay"}))
 def test_lidar_fault_changes_sweeps_only_in_its_window(kind):
-    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}], seed=2)
+    sev = 1.0 if kind in INTERMITTENT else 0.5
+    sched = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": sev}], seed=2)
     for t, inside in zip(TIMES, INSIDE, strict=True):
         s = _scan(t)
         out, late = sched.apply("lidar", s)
         assert late == 0.0
         same = len(out.ring) == len(s.ring) and np.array_equal(out.points_lidar, s.points_lidar)
         assert same != inside, (kind, t)
-    out = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": 0.5}]).apply(
+    out = FaultSchedule.from_specs([{"type": kind, "start_s": START, "end_s": END, "severity": sev}]).apply(
         "lidar", _scan(3.0))[0]
     if kind == "lidar_dropout":
         assert len(out.ring) == 0
@@ -99,6 +101,32 @@ def test_lidar_fault_changes_sweeps_only_in_its_window(kind):
     else:
         r0 = np.linalg.norm(_scan(3.0).points_lidar, axis=1)
         assert 0.15 < np.std(np.linalg.norm(out.points_lidar, axis=1) - r0) < 0.35
+
+
+INTERMITTENT = ("camera_dropout", "frozen_frame", "lidar_dropout")
+"""All-or-nothing faults: below severity 1 each measurement in the window is hit with that probability."""
+
+
+@pytest.mark.parametrize("kind", INTERMITTENT)
+def test_an_all_or_nothing_fault_hits_a_severity_share_of_the_window(kind):
+    sensor = "lidar" if kind == "lidar_dropout" else "camera"
+
+    def hits(sev: float) -> float:
+        sched = FaultSchedule.from_specs([{"type": kind, "start_s": 0.0, "end_s": 100.0, "severity": sev}], seed=4)
+        first, n = None, 0
+        for k in range(400):
+            m = _scan(0.05 + k * 0.1) if sensor == "lidar" else _frame(0.05 + k * 0.1)
+            if sensor == "camera":
+                m.image[:] = k % 250 + 1  # every live frame differs from the first and from black
+            out = sched.apply(sensor, m)[0]
+            first = out if first is None else first
+            hit = len(out.ring) == 0 if sensor == "lidar" else (
+                out.image.max() == 0 if kind == "camera_dropout" else np.array_equal(out.image, first.image))
+            n += hit
+        return (n - (kind == "frozen_frame")) / (400 - (kind == "frozen_frame"))
+
+    assert hits(1.0) == 1.0
+    assert 0.25 < hits(0.33) < 0.42 and 0.6 < hits(0.66) < 0.73
 
 
 def test_delayed_scans_arrive_late_in_order_with_their_own_times():

@@ -32,22 +32,28 @@ class CameraFault(Fault):
 
 @fault_type("camera_dropout")
 class CameraDropout(CameraFault):
-    """Black frames: the paper's View Drop."""
+    """Black frames: the paper's View Drop. Below severity 1 each frame of the window is black with that
+    probability (a loose connector); at 1 every frame is, and nothing is drawn."""
 
     def corrupt(self, image, rng):
+        if self.severity < 1 and rng.random() >= self.severity:
+            return image
         return np.zeros_like(image)
 
 
 @fault_type("frozen_frame")
 @dataclass
 class FrozenFrame(CameraFault):
-    """The camera keeps delivering the first frame of the window."""
+    """The camera keeps delivering the first frame of the window; below severity 1 each later frame is that
+    frame again with that probability, else the live one (a stalling driver)."""
 
     _held: np.ndarray | None = field(default=None, repr=False)
 
     def corrupt(self, image, rng):
         if self._held is None:
             self._held = image.copy()
+        elif self.severity < 1 and rng.random() >= self.severity:
+            return image
         return self._held.copy()
 
 

@@ -36,9 +36,12 @@ class LidarFault(Fault):
 
 @fault_type("lidar_dropout")
 class LidarDropout(LidarFault):
-    """Sweeps keep coming but hold no points."""
+    """Sweeps keep coming but hold no points; below severity 1 each sweep of the window is empty with that
+    probability (at 1 every one is, and nothing is drawn)."""
 
     def corrupt(self, scan, rng):
+        if self.severity < 1 and rng.random() >= self.severity:
+            return scan
         return _subset(scan, np.zeros(len(scan.ring), bool))
 
 
