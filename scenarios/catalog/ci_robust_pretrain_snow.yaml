@@ -1,0 +1,12 @@
+name: ci_robust_pretrain_snow
+description: >-
+  CI-sized pretraining drive (snow sequence 3) for the robustness sweep's snow scenario (sweeps/robustness.yaml).
+seed: 0
+route:
+  - {biome: snow, sequence: 3, length_m: 300}
+speed_mps: 8
+duration_s: 30
+camera: {width: 128, height: 128, hz: 1.4}
+evaluation:
+  - {start_s: 0, end_s: 30}
+methods: [ssl_labels]
