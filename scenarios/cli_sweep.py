@@ -31,6 +31,10 @@ def sweep_command(args: argparse.Namespace) -> int:
         raise ValueError("--address: only with --backend ray")
     workers = local_workers(args.workers, spec.cpus_per_run) if args.backend == "local" else None
     check_output_dir(out, args.overwrite, resume=args.resume or args.report_only)
+    if args.resume or args.report_only:
+        from scenarios.sweep import check_resume
+
+        check_resume(out, spec)  # another sweep's directory is refused before a backend starts
     if args.report_only:
         return _report(spec, runs, out, None, args)
     from scenarios.sweep_backends import make_backend

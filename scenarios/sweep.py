@@ -21,15 +21,24 @@ from sim.output_dir import JSON_KEY, mark
 STATE = "sweep.json"
 
 
+def check_resume(out: Path, spec: SweepSpec) -> dict | None:
+    """The recorded state of the sweep in ``out`` (None if none); SweepError if it is another sweep."""
+    path = out / STATE
+    if not path.is_file():
+        return None
+    before = json.loads(path.read_text())
+    if before.get("spec") != spec.model_dump(mode="json"):
+        raise SweepError(f"--resume: {out} holds another sweep ({before.get('spec', {}).get('name')!r}, or the "
+                         f"same one edited since); use another --out, or --overwrite")
+    return before
+
+
 def record(out: Path, spec: SweepSpec, resume: bool, log) -> None:
     """Write ``sweep.json``; on a resume, refuse another sweep and say when the code has changed."""
     code = code_fingerprint(RUN_CODE)[:16]
     path = out / STATE
-    if resume and path.is_file():
-        before = json.loads(path.read_text())
-        if before.get("spec") != spec.model_dump(mode="json"):
-            raise SweepError(f"--resume: {out} holds another sweep ({before.get('spec', {}).get('name')!r}, or the "
-                             f"same one edited since); use another --out, or --overwrite")
+    before = check_resume(out, spec) if resume else None
+    if before is not None:
         if before.get("code") != code:
             log(f"sweep: the code changed since this sweep started ({before.get('code')} -> {code}): new runs come "
                 f"from the new code; sweep.md says which runs came from which")
