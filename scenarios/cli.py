@@ -214,7 +214,7 @@ def _tables(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.tables_only and not (out / "runs").is_dir():
         raise ValueError(f"--tables-only: {out} holds no runs of a sweep")
-    check_output_dir(out, args.overwrite, resume=args.resume or args.tables_only)
+    check_output_dir(out, args.overwrite, resume=args.resume or args.tables_only, resumable=True)
     earlier = Path(args.compare) if args.compare is not None else None
     if earlier is not None and not earlier.is_file():
         raise ValueError(f"--compare {earlier}: no such tables.json")

@@ -239,7 +239,7 @@ def _add_gate(sub) -> None:
 
 def _add_bench(sub) -> None:
     b = sub.add_parser("bench", help="measure speeds and print JSON")
-    b.add_argument("what", choices=["sim", "labels", "learn", "gym", "loop"])
+    b.add_argument("what", choices=["sim", "labels", "learn", "gym", "loop", "sweep"])
     b.add_argument("--json", help="also write the figures to this file")
     b.add_argument("--overwrite", action="store_true", help="replace the --json file if it exists")
     b.add_argument("--quick", action="store_true", help="a smaller world and fewer repeats (for tests)")

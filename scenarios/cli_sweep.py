@@ -30,7 +30,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     if args.address is not None and args.backend != "ray":
         raise ValueError("--address: only with --backend ray")
     workers = local_workers(args.workers, spec.cpus_per_run) if args.backend == "local" else None
-    check_output_dir(out, args.overwrite, resume=args.resume or args.report_only)
+    check_output_dir(out, args.overwrite, resume=args.resume or args.report_only, resumable=True)
     if args.resume or args.report_only:
         from scenarios.sweep import check_resume
 

@@ -50,10 +50,11 @@ def _contains_cwd(path: Path) -> bool:
     return p == cwd or p in cwd.parents
 
 
-def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", resume: bool = False) -> None:
+def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", resume: bool = False,
+                     resumable: bool = False) -> None:
     """Refuse, before any work, an output directory that is a file, a non-empty directory (unless
     ``overwrite`` and this tool wrote it, or ``resume`` and this tool wrote it), the working directory or
-    one above it, or one in a place that cannot be written."""
+    one above it, or one in a place that cannot be written. ``resumable``: the refusal names --resume too."""
     path = Path(path)
     try:
         exists, is_dir, is_link = path.exists(), path.is_dir(), path.is_symlink()
@@ -66,7 +67,7 @@ def check_output_dir(path: Path, overwrite: bool = False, flag: str = "--out", r
     if exists and _contains_cwd(path):
         raise OutputError(f"{flag} {path}: is the working directory or one above it; name a new directory")
     if exists and any(path.iterdir()):
-        allowed = "--overwrite" + (" or --resume" if resume else "")
+        allowed = "--overwrite" + (" or --resume" if resume or resumable else "")
         if not (overwrite or resume):
             raise OutputError(f"{flag} {path}: exists and is not empty; pass {allowed} to use it, or name a new "
                               f"directory")

@@ -1,6 +1,6 @@
 """``alter-sim bench``: measured speeds and memory, printed as JSON (never asserted in tests): the simulator
 (``simulation.py``), labelling (``labelling.py``), learning (``learn.py``), the environment (``gym.py``) and
-the whole closed loop (``loop.py``); ``common.py`` holds what they share."""
+the whole closed loop (``loop.py``), a sweep on each backend (``sweep.py``); ``common.py`` holds what they share."""
 
 from __future__ import annotations
 
@@ -28,6 +28,10 @@ def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: 
         from scenarios.bench.learn import bench_learn
 
         figures = bench_learn(quick=quick)
+    elif what == "sweep":
+        from scenarios.bench.sweep import bench_sweep
+
+        figures = bench_sweep(quick=quick)
     elif what == "gym":
         from scenarios.bench.gym import bench_gym
 
