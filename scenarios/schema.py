@@ -11,6 +11,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from alter.config import CostConfig, LabelConfig
+from alter.model.frame_cache import ModelInput
 from scenarios.methods import METHODS as METHOD_TABLE
 from scenarios.selection_profile import load_profile
 from sim.faults.fault import FAULTS
@@ -62,6 +63,13 @@ class CameraSettings(Strict):
     width: int = Field(512, ge=64, le=2048)
     height: int = Field(384, ge=64, le=2048)
     hz: float = Field(1.4, gt=0, le=30)
+
+    @model_validator(mode="after")
+    def _fits_the_model(self) -> CameraSettings:
+        """The model takes the image's top half at this size: a width or half-height off the encoder's stride
+        of 32 would be accepted here and fail at the first frame."""
+        ModelInput(self.width, self.height)
+        return self
 
 
 class LidarSettings(Strict):
