@@ -105,7 +105,7 @@ def sweep_markdown(spec: SweepSpec, agg: dict, metrics: dict[str, dict], total: 
 
 def parameter_plots(spec: SweepSpec, agg: dict, folder: Path, metric: str = "miou_h") -> list[Path]:
     """For each swept parameter, ``metric`` against its values, one panel per scenario and a line per method
-    (mean over seeds and the other parameters, bars: the spread of those means)."""
+    (the mean over seeds and the other parameters' values; bars: their standard deviation)."""
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     stems = list(dict.fromkeys(v["scenario"] for v in agg.values()))
@@ -121,7 +121,7 @@ def parameter_plots(spec: SweepSpec, agg: dict, folder: Path, metric: str = "mio
             ax.set_xlabel(param)
             if not numeric:
                 ax.set_xticks(xs, labels, rotation=40, ha="right", fontsize=7)
-        axes[0][0].set_ylabel(METRIC_NAMES[metric])
+        axes[0][0].set_ylabel(f"{METRIC_NAMES[metric]} (mean ± std over seeds)")
         axes[0][-1].legend(fontsize=7, loc="best")
         fig.tight_layout()
         path = folder / f"{param}.png"
@@ -136,8 +136,8 @@ def _panel(ax, variants: list[dict], param: str, values: list, xs: np.ndarray, m
     for m in methods:
         means, spreads = [], []
         for x in values:
-            got = [v["methods"][m][metric]["mean"] for v in variants
-                   if json.dumps(v["values"].get(param)) == json.dumps(x) and metric in v["methods"].get(m, {})]
+            got = [y for v in variants if json.dumps(v["values"].get(param)) == json.dumps(x)
+                   for y in v["methods"].get(m, {}).get(metric, {}).get("values", [])]
             means.append(np.mean(got) if got else np.nan)
             spreads.append(np.std(got) if len(got) > 1 else 0.0)
         ax.errorbar(xs, means, yerr=spreads, marker="o", ms=3, capsize=2, lw=1.2,
