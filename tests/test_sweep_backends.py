@@ -20,11 +20,11 @@ from scenarios.cli import main
 from scenarios.sweep import run_sweep
 from scenarios.sweep_spec import expand, load_sweep
 
-BASE = {"speed_mps": 8, "duration_s": 10, "camera": {"width": 128, "height": 128, "hz": 1.4},
-        "evaluation": [{"start_s": 2, "end_s": 10}], "methods": ["alter", "lidar_only"],
+BASE = {"speed_mps": 8, "duration_s": 6, "camera": {"width": 128, "height": 128, "hz": 1.4},
+        "evaluation": [{"start_s": 1, "end_s": 6}], "methods": ["alter", "lidar_only"],
         "training": {"steps_per_cycle": 3, "pretrain_steps_per_cycle": 3}}
-PRETRAIN = {**BASE, "name": "tiny_pretrain", "route": [{"biome": "forest", "sequence": 2, "length_m": 220}],
-            "duration_s": 24, "evaluation": [{"start_s": 0, "end_s": 24}], "methods": ["ssl_labels"]}
+PRETRAIN = {**BASE, "name": "tiny_pretrain", "route": [{"biome": "forest", "sequence": 2, "length_m": 200}],
+            "duration_s": 18, "evaluation": [{"start_s": 0, "end_s": 18}], "methods": ["ssl_labels"]}
 FOREST = {**BASE, "name": "tiny_forest", "route": [{"biome": "forest", "length_m": 140}],
           "pretrained": ["tiny_pretrain.yaml"]}
 HILL = {**BASE, "name": "tiny_hill", "route": [{"biome": "hill", "length_m": 140}]}
@@ -39,7 +39,7 @@ def _write(folder: Path, name: str, doc: dict) -> Path:
     return path
 
 
-def _kill_one_run(stop: threading.Event, killed: list[str], after_s: float = 2.0) -> None:
+def _kill_one_run(stop: threading.Event, killed: list[str], after_s: float = 1.5) -> None:
     """SIGKILL the first Ray worker seen running a run (its title is ``ray::alter-sim RUN_ID``) once it has run
     ``after_s``, so it dies mid-run."""
     seen: dict[int, float] = {}
