@@ -58,12 +58,12 @@ def _kill_one_run(stop: threading.Event, killed: list[str], after_s: float = 1.5
         time.sleep(0.1)
 
 
-@pytest.fixture(scope="module")
-def sweeps(tmp_path_factory):
+def _both_backends(root: Path, forest: dict, kill: bool) -> dict:
+    """The tiny sweep on the local pool (the command line) and on a Ray started here with 2 CPUs; with ``kill``,
+    one Ray worker is killed in the middle of a run."""
     from scenarios.sweep_backends import RayBackend  # ray is in the dev extra: its absence fails the test
 
-    root = tmp_path_factory.mktemp("sweep")
-    for name, doc in (("tiny_pretrain.yaml", PRETRAIN), ("tiny_forest.yaml", FOREST), ("tiny_hill.yaml", HILL)):
+    for name, doc in (("tiny_pretrain.yaml", PRETRAIN), ("tiny_forest.yaml", forest), ("tiny_hill.yaml", HILL)):
         _write(root, name, doc)
     spec_path = _write(root, "tiny.yaml", SWEEP)
     cwd = os.getcwd()
@@ -74,8 +74,8 @@ def sweeps(tmp_path_factory):
         runs = expand(spec, str(spec_path))
         backend = RayBackend(num_cpus=2)
         stop, killed, said = threading.Event(), [], []
-        killer = threading.Thread(target=_kill_one_run, args=(stop, killed), daemon=True)
-        killer.start()
+        if kill:
+            threading.Thread(target=_kill_one_run, args=(stop, killed), daemon=True).start()
         try:
             result, _ = run_sweep(spec, runs, root / "ray", backend, log=said.append, progress=False)
         finally:
@@ -84,6 +84,20 @@ def sweeps(tmp_path_factory):
     finally:
         os.chdir(cwd)
     return {"root": root, "spec": spec_path, "runs": runs, "result": result, "killed": killed, "said": said}
+
+
+@pytest.fixture(scope="module")
+def plain(tmp_path_factory):
+    """Both scenarios from a fresh head: no pretraining to pay for in ``make test``."""
+    forest = {k: v for k, v in FOREST.items() if k != "pretrained"}
+    return _both_backends(tmp_path_factory.mktemp("plain"), forest, kill=False)
+
+
+@pytest.fixture(scope="module")
+def with_heads(tmp_path_factory):
+    """The forest scenario from pretrained heads (built once per seed, shared through Ray's object store), and a
+    Ray worker killed mid-run."""
+    return _both_backends(tmp_path_factory.mktemp("heads"), FOREST, kill=True)
 
 
 def _metrics(out: Path, run_id: str) -> dict:
@@ -95,7 +109,7 @@ def _files(d: Path) -> list[str]:
     return sorted(p.relative_to(d).as_posix() for p in d.rglob("*") if p.is_file())
 
 
-def test_the_same_sweep_gives_identical_metrics_on_both_backends(sweeps):
+def _identical(sweeps: dict) -> None:
     root = sweeps["root"]
     assert len(sweeps["runs"]) == 8
     for r in sweeps["runs"]:
@@ -111,7 +125,21 @@ def test_the_same_sweep_gives_identical_metrics_on_both_backends(sweeps):
     assert "8 of 8 runs finished" in text and "lidar.range_noise_m = 0.1 (2 seeds)" in text
 
 
-def test_a_killed_ray_worker_loses_only_its_own_run_which_is_retried_once(sweeps):
+def test_the_same_sweep_gives_identical_metrics_on_both_backends(plain):
+    _identical(plain)
+
+
+@pytest.mark.slow
+def test_heads_shared_with_the_tasks_give_identical_metrics_on_both_backends(with_heads):
+    _identical(with_heads)
+    built = [s for s in with_heads["said"] if "pretrained heads tiny_pretrain" in s]
+    assert sorted(built) == ["sweep: pretrained heads tiny_pretrain (seed 0) ready",
+                             "sweep: pretrained heads tiny_pretrain (seed 1) ready"]
+
+
+@pytest.mark.slow
+def test_a_killed_ray_worker_loses_only_its_own_run_which_is_retried_once(with_heads):
+    sweeps = with_heads
     killed, result = sweeps["killed"], sweeps["result"]
     assert len(killed) == 1, "no run was seen running to kill"
     assert result.retried == killed and not result.failed and len(result.done) == 8
@@ -120,7 +148,8 @@ def test_a_killed_ray_worker_loses_only_its_own_run_which_is_retried_once(sweeps
     assert _metrics(sweeps["root"] / "ray", killed[0]) == _metrics(sweeps["root"] / "local", killed[0])
 
 
-def test_a_stopped_sweep_resumes_without_redoing_finished_runs(sweeps, tmp_path, capsys):
+def test_a_stopped_sweep_resumes_without_redoing_finished_runs(plain, tmp_path, capsys):
+    sweeps = plain
     root, runs = sweeps["root"], sweeps["runs"]
     out = tmp_path / "resumed"
     shutil.copytree(root / "local", out)
@@ -151,12 +180,12 @@ def test_a_stopped_sweep_resumes_without_redoing_finished_runs(sweeps, tmp_path,
     assert "holds another sweep" in capsys.readouterr().err
 
 
-def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(sweeps, tmp_path, capsys):
-    root = sweeps["root"]
+@pytest.mark.slow
+def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     _write(tmp_path, "short_pretrain.yaml", {**PRETRAIN, "name": "short_pretrain", "duration_s": 6,
                                              "evaluation": [{"start_s": 0, "end_s": 6}]})
     _write(tmp_path, "doomed.yaml", {**FOREST, "name": "doomed", "pretrained": ["short_pretrain.yaml"]})
-    shutil.copy(root / "tiny_hill.yaml", tmp_path / "tiny_hill.yaml")
+    _write(tmp_path, "tiny_hill.yaml", HILL)
     spec = _write(tmp_path, "s.yaml", {"name": "s", "scenarios": ["doomed.yaml", "tiny_hill.yaml"], "seeds": 1})
     cwd = os.getcwd()
     os.chdir(tmp_path)
