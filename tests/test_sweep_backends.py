@@ -1,7 +1,8 @@
 """A tiny sweep (2 CI-sized scenarios x 2 seeds x 2 parameter values) on the local pool and on a Ray started
 here with 2 CPUs: identical metrics and run directories, a Ray worker killed mid-sweep costs only its own run
 (retried once), a stopped sweep resumes without redoing what finished, and a run that raises is recorded while
-the sweep goes on."""
+the sweep goes on. All in ``make test-all``: the 16 runs and Ray's start cost about 150 s on 2 cores, more than
+``make test``'s budget leaves."""
 
 from __future__ import annotations
 
@@ -20,14 +21,14 @@ from scenarios.cli import main
 from scenarios.sweep import run_sweep
 from scenarios.sweep_spec import expand, load_sweep
 
-BASE = {"speed_mps": 8, "duration_s": 6, "camera": {"width": 128, "height": 128, "hz": 1.4},
-        "evaluation": [{"start_s": 1, "end_s": 6}], "methods": ["alter", "lidar_only"],
+BASE = {"speed_mps": 8, "duration_s": 4, "camera": {"width": 128, "height": 128, "hz": 1.4},
+        "evaluation": [{"start_s": 0.5, "end_s": 4}], "methods": ["alter", "lidar_only"],
         "training": {"steps_per_cycle": 3, "pretrain_steps_per_cycle": 3}}
 PRETRAIN = {**BASE, "name": "tiny_pretrain", "route": [{"biome": "forest", "sequence": 2, "length_m": 200}],
             "duration_s": 18, "evaluation": [{"start_s": 0, "end_s": 18}], "methods": ["ssl_labels"]}
-FOREST = {**BASE, "name": "tiny_forest", "route": [{"biome": "forest", "length_m": 140}],
+FOREST = {**BASE, "name": "tiny_forest", "route": [{"biome": "forest", "length_m": 100}],
           "pretrained": ["tiny_pretrain.yaml"]}
-HILL = {**BASE, "name": "tiny_hill", "route": [{"biome": "hill", "length_m": 140}]}
+HILL = {**BASE, "name": "tiny_hill", "route": [{"biome": "hill", "length_m": 100}]}
 SWEEP = {"name": "tiny", "scenarios": ["tiny_forest.yaml", "tiny_hill.yaml"], "seeds": 2,
          "parameters": {"lidar.range_noise_m": [0.0, 0.1]}}
 TIMING = ("wall_s", "realtime_factor")
@@ -39,7 +40,7 @@ def _write(folder: Path, name: str, doc: dict) -> Path:
     return path
 
 
-def _kill_one_run(stop: threading.Event, killed: list[str], after_s: float = 1.5) -> None:
+def _kill_one_run(stop: threading.Event, killed: list[str], after_s: float = 1.0) -> None:
     """SIGKILL the first Ray worker seen running a run (its title is ``ray::alter-sim RUN_ID``) once it has run
     ``after_s``, so it dies mid-run."""
     seen: dict[int, float] = {}
@@ -125,6 +126,7 @@ def _identical(sweeps: dict) -> None:
     assert "8 of 8 runs finished" in text and "lidar.range_noise_m = 0.1 (2 seeds)" in text
 
 
+@pytest.mark.slow
 def test_the_same_sweep_gives_identical_metrics_on_both_backends(plain):
     _identical(plain)
 
@@ -148,6 +150,7 @@ def test_a_killed_ray_worker_loses_only_its_own_run_which_is_retried_once(with_h
     assert _metrics(sweeps["root"] / "ray", killed[0]) == _metrics(sweeps["root"] / "local", killed[0])
 
 
+@pytest.mark.slow
 def test_a_stopped_sweep_resumes_without_redoing_finished_runs(plain, tmp_path, capsys):
     sweeps = plain
     root, runs = sweeps["root"], sweeps["runs"]

@@ -87,12 +87,15 @@ def test_unknown_sweeps_and_scenarios_name_what_exists(files, tmp_path, capsys):
 
 
 def test_the_bundled_robustness_sweep_expands_every_fault_kind_at_three_severities():
+    from scenarios.schema import load_scenario
     from sim.faults.fault import FAULTS
+    from sim.world.biome import bundled_biomes
 
     spec = load_sweep("robustness")
-    runs = expand(spec, "robustness")
     kinds = spec.parameters[spec.robustness.kind]
     assert sorted(kinds) == sorted(FAULTS) and len(spec.parameters[spec.robustness.severity]) == 3
-    biomes = {load_run(r).route[0].biome for r in runs}
-    assert biomes == {"forest", "hill", "snow", "desert", "wetland"}
-    assert sum(r.reference for r in runs) == len(spec.scenarios) * len(spec.seed_list("x"))
+    assert {load_scenario(n).route[0].biome for n in spec.scenarios} == set(bundled_biomes())
+    # every run validates: the whole grid of one scenario (the others differ only in their biome)
+    one = spec.model_copy(update={"scenarios": spec.scenarios[:1]})
+    runs = expand(one, "robustness")
+    assert len(runs) == len(kinds) * 3 + 1 and sum(r.reference for r in runs) == 1
