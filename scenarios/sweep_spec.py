@@ -13,10 +13,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from scenarios.schema import Scenario, ScenarioError, Strict, load_scenario, merged, resolve_scenario_path
-from sim.yaml_file import YamlFileError, first_problem, read_budget, read_mapping
+from sim.yaml_file import YamlFileError, read_budget, read_mapping, read_model
 
 SWEEPS = Path(__file__).resolve().parent.parent / "sweeps"
 """The bundled sweeps (``sweeps/NAME.yaml``)."""
@@ -161,15 +161,7 @@ def set_path(raw: dict, path: str, value: Any, where: str) -> None:
 
 def load_sweep(path_or_name: str | Path) -> SweepSpec:
     """A sweep file (a path, or a name in ``sweeps/``), validated; raises SweepError."""
-    path = resolve_sweep_path(path_or_name)
-    try:
-        raw = read_mapping(path, "sweep", "sweep")
-    except YamlFileError as exc:
-        raise SweepError(str(exc)) from None
-    try:
-        return SweepSpec.model_validate(raw)
-    except ValidationError as exc:
-        raise SweepError(f"{path}: {first_problem(exc)}") from None
+    return read_model(resolve_sweep_path(path_or_name), SweepSpec, "sweep", SweepError)
 
 
 def resolve_sweep_path(path_or_name: str | Path) -> Path:

@@ -123,6 +123,19 @@ def read_mapping(path: Path, what: str, fields: str) -> dict:
     return raw
 
 
+def read_model(path: Path, model, what: str, error: type[ValueError]):
+    """A YAML file holding one mapping, validated as the pydantic ``model``; ``error`` with one line naming the
+    file (and the field) otherwise."""
+    try:
+        raw = read_mapping(path, what, what)
+    except YamlFileError as exc:
+        raise error(str(exc)) from None
+    try:
+        return model.model_validate(raw)
+    except ValidationError as exc:
+        raise error(f"{path}: {first_problem(exc)}") from None
+
+
 def bundled_or_file(name: str, directory: Path, what: str, bundled: list[str]) -> Path:
     """``directory/NAME.yaml`` when ``name`` is bundled there, else ``name`` as a path to a file; ValueError
     naming both otherwise."""

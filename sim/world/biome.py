@@ -11,10 +11,10 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Annotated
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from sim.world.limits import MAX_DENSITY_PER_HA
-from sim.yaml_file import YamlFileError, first_problem, read_mapping
+from sim.yaml_file import read_model
 
 BIOME_DIR = Path(__file__).resolve().parent.parent / "biomes"
 
@@ -186,11 +186,4 @@ def load_biome(name_or_path: str | Path) -> Biome:
 
 @lru_cache(maxsize=256)
 def _load(path: Path, mtime_ns: int, size: int) -> Biome:
-    try:
-        raw = read_mapping(path, "biome", "biome")
-    except YamlFileError as exc:
-        raise BiomeError(str(exc)) from None
-    try:
-        return Biome.model_validate(raw)
-    except ValidationError as exc:
-        raise BiomeError(f"{path}: {first_problem(exc)}") from None
+    return read_model(path, Biome, "biome", BiomeError)
