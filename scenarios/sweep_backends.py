@@ -35,14 +35,44 @@ class Outcome:
     error: str = ""
 
 
+RECYCLE_AFTER = 20
+"""Jobs a local worker process runs before it is replaced: its imports (about 13 s on 2 cores) are paid once per
+20 runs, and whatever a long-lived process accumulates is bounded."""
+
+
+class _Closing:
+    """``with backend:`` closes it (its worker processes, or the Ray it started) however the block ends."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 @dataclass
-class LocalBackend:
-    """Up to ``workers`` processes at once, a fresh one (spawned) per job: a worker that dies takes only its
-    own job with it. Runs write their directories themselves (this machine's file system)."""
+class _Worker:
+    """A spawned process that runs the jobs sent down its pipe, one at a time, until it is sent None."""
+
+    proc: Any
+    conn: Any
+    done: int = 0
+
+
+@dataclass
+class LocalBackend(_Closing):
+    """Up to ``workers`` processes at once, each running jobs one after another (replaced every
+    ``recycle_after`` jobs): a worker that dies takes only its own job with it, and a new one takes its place.
+    Runs write their directories themselves (this machine's file system)."""
 
     workers: int
+    recycle_after: int = RECYCLE_AFTER
     shared_files: bool = True
     _ctx: Any = field(default_factory=lambda: multiprocessing.get_context("spawn"))
+    _idle: list[_Worker] = field(default_factory=list)
 
     def describe(self) -> str:
         return f"local, {self.workers} process(es)"
@@ -53,49 +83,82 @@ class LocalBackend:
     def run(self, jobs: list[Job], more: Callable[[], list[Job]]) -> Iterator[tuple[Job, Outcome]]:
         """Yield (job, outcome) as jobs finish; ``more()`` is asked for jobs to add after each (retries). The
         answer is read as soon as it is sent: a large one fills the pipe, and its sender waits for the reader."""
-        queue, running = list(jobs), {}
-        while queue or running:
-            while queue and len(running) < self.workers:
-                job = queue.pop(0)
-                recv, send = self._ctx.Pipe(duplex=False)
-                proc = self._ctx.Process(target=_child, args=(job.fn, job.args, send), daemon=True)
-                proc.start()
-                send.close()
-                running[proc.sentinel] = (job, proc, recv)
-            ready = set(wait([*running, *(r for _, _, r in running.values())]))
-            for sentinel, (job, proc, recv) in list(running.items()):
-                if sentinel in ready or recv in ready:
-                    del running[sentinel]
-                    yield job, _collect(proc, recv)
+        queue, busy = list(jobs), {}
+        while queue or busy:
+            while queue and len(busy) < self.workers:
+                job, worker = queue.pop(0), self._worker()
+                worker.conn.send((job.fn, job.args))
+                busy[worker.conn] = (job, worker)
+            ready = set(wait([*busy, *(w.proc.sentinel for _, w in busy.values())]))
+            for conn, (job, worker) in list(busy.items()):
+                if conn in ready or worker.proc.sentinel in ready:
+                    del busy[conn]
+                    yield job, self._collect(worker)
             queue += more()
 
+    def _worker(self) -> _Worker:
+        if self._idle:
+            return self._idle.pop()
+        here, there = self._ctx.Pipe(duplex=True)
+        proc = self._ctx.Process(target=_serve, args=(there,), daemon=True)
+        proc.start()
+        there.close()
+        return _Worker(proc, here)
+
+    def _collect(self, worker: _Worker) -> Outcome:
+        """The job's answer; the worker goes back to the idle ones, or is retired when it died, raised (what a
+        failed run leaves behind is not trusted) or is due."""
+        try:
+            message = worker.conn.recv()  # the answer, or EOF once the process is gone without one
+        except (EOFError, OSError):
+            message = None
+        worker.done += 1
+        if message is None:
+            worker.proc.join()
+            worker.conn.close()
+            return Outcome("lost", error=f"its process exited with code {worker.proc.exitcode} before it finished")
+        if message[0] != "ok" or worker.done >= self.recycle_after:
+            _retire(worker)
+        else:
+            self._idle.append(worker)
+        return Outcome("ok", value=message[1]) if message[0] == "ok" else Outcome("error", error=message[1])
+
     def close(self) -> None:
+        while self._idle:
+            _retire(self._idle.pop())
+
+
+def _serve(conn) -> None:
+    """A local worker's loop: run each (fn, args) received and send back its value or its error."""
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        fn, args = task
+        try:
+            value = fn(*args)
+        except BaseException as exc:  # noqa: BLE001  the sweep records it and goes on
+            conn.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        else:
+            conn.send(("ok", value))
+
+
+def _retire(worker: _Worker) -> None:
+    try:
+        worker.conn.send(None)
+    except OSError:
         pass
+    worker.proc.join(timeout=30)
+    if worker.proc.is_alive():
+        worker.proc.kill()
+        worker.proc.join()
+    worker.conn.close()
 
 
-def _child(fn: Callable[..., Any], args: tuple, conn) -> None:
-    try:
-        value = fn(*args)
-    except BaseException as exc:  # noqa: BLE001  the sweep records it and goes on
-        conn.send(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
-    else:
-        conn.send(("ok", value))
-    conn.close()
-
-
-def _collect(proc, recv) -> Outcome:
-    try:
-        message = recv.recv()  # the answer, or EOF once the process is gone without one
-    except (EOFError, OSError):
-        message = None
-    proc.join()
-    recv.close()
-    if message is None:
-        return Outcome("lost", error=f"its process exited with code {proc.exitcode} before it finished")
-    return Outcome("ok", value=message[1]) if message[0] == "ok" else Outcome("error", error=message[1])
-
-
-class RayBackend:
+class RayBackend(_Closing):
     """One Ray task per job, with the job's CPU request; runs come back packed and are written here (the
     cluster's machines need not share a file system with this one). Ray is imported only when this is made."""
 

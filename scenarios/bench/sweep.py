@@ -65,18 +65,17 @@ def bench_sweep(quick: bool = False) -> dict:
         try:
             runs = expand(load_sweep(spec_path), str(spec_path))
             say("building the heads once (not timed) ...")
-            execute(runs[:1] + runs[4:5], folder / "warm", LocalBackend(2), 1, log=lambda s: None, progress=False)
+            with LocalBackend(2) as warm:
+                execute(runs[:1] + runs[4:5], folder / "warm", warm, 1, log=lambda s: None, progress=False)
             say(f"local pool: {len(runs)} runs on 2 processes ...")
-            local = _timed_sweep(runs, folder / "local", LocalBackend(2))
+            with LocalBackend(2) as pool:
+                local = _timed_sweep(runs, folder / "local", pool)
             say("starting Ray here ...")
             t0 = time.perf_counter()
-            backend = RayBackend(num_cpus=2)
-            ray_start = time.perf_counter() - t0
-            try:
+            with RayBackend(num_cpus=2) as backend:
+                ray_start = time.perf_counter() - t0
                 say(f"ray: {len(runs)} runs on 2 CPUs ...")
                 ray = _timed_sweep(runs, folder / "ray", backend)
-            finally:
-                backend.close()
         finally:
             os.chdir(cwd)
     return {"what": "a sweep of 2 scenarios x 2 seeds x 2 values, 1 CPU per run, heads cached",
