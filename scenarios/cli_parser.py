@@ -148,7 +148,7 @@ def _backend_flags(p: argparse.ArgumentParser) -> None:
 
 def _add_sweep(sub) -> None:
     sw = sub.add_parser("sweep", help="run a sweep file (scenarios x seeds x parameter values) and tabulate it")
-    sw.add_argument("spec", help="a sweep YAML file, or the name of one in sweeps/ (e.g. robustness)")
+    sw.add_argument("spec", help="a sweep YAML file, or the name of one in scenarios/sweeps/ (e.g. robustness)")
     _outputs(sw, None, "output directory (default out/sweeps/NAME; its runs/ are kept: see --resume)")
     sw.add_argument("--resume", action="store_true", help="finish the runs missing from an earlier --out")
     sw.add_argument("--report-only", action="store_true",

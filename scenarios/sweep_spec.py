@@ -18,8 +18,8 @@ from pydantic import Field, field_validator, model_validator
 from scenarios.schema import Scenario, ScenarioError, Strict, load_scenario, merged, resolve_scenario_path
 from sim.yaml_file import YamlFileError, read_budget, read_mapping, read_model
 
-SWEEPS = Path(__file__).resolve().parent.parent / "sweeps"
-"""The bundled sweeps (``sweeps/NAME.yaml``)."""
+SWEEPS = Path(__file__).resolve().parent / "sweeps"
+"""The bundled sweeps (``scenarios/sweeps/NAME.yaml``, shipped with the package)."""
 MAX_RUNS = 10_000
 PATH_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*|\d+)$")
 
@@ -160,7 +160,7 @@ def set_path(raw: dict, path: str, value: Any, where: str) -> None:
 
 
 def load_sweep(path_or_name: str | Path) -> SweepSpec:
-    """A sweep file (a path, or a name in ``sweeps/``), validated; raises SweepError."""
+    """A sweep file (a path, or a name in ``scenarios/sweeps/``), validated; raises SweepError."""
     return read_model(resolve_sweep_path(path_or_name), SweepSpec, "sweep", SweepError)
 
 

@@ -1,7 +1,7 @@
 name: ci_robust_desert
 description: >-
   Robustness sweep, desert (CI-sized): a head pretrained on another stretch of desert, 20 s of desert sequence 1 at
-  128x128, scored from 6 s (where sweeps/robustness.yaml starts each fault) to the end.
+  128x128, scored from 6 s (where scenarios/sweeps/robustness.yaml starts each fault) to the end.
 seed: 0
 route:
   - {biome: desert, sequence: 1, length_m: 260}

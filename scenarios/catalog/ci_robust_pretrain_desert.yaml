@@ -1,6 +1,6 @@
 name: ci_robust_pretrain_desert
 description: >-
-  CI-sized pretraining drive (desert sequence 3) for the robustness sweep's desert scenario (sweeps/robustness.yaml).
+  CI-sized pretraining drive (desert sequence 3) for the robustness sweep's desert scenario (scenarios/sweeps/robustness.yaml).
 seed: 0
 route:
   - {biome: desert, sequence: 3, length_m: 300}

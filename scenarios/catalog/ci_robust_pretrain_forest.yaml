@@ -1,6 +1,6 @@
 name: ci_robust_pretrain_forest
 description: >-
-  CI-sized pretraining drive (forest sequence 3) for the robustness sweep's forest scenario (sweeps/robustness.yaml).
+  CI-sized pretraining drive (forest sequence 3) for the robustness sweep's forest scenario (scenarios/sweeps/robustness.yaml).
 seed: 0
 route:
   - {biome: forest, sequence: 3, length_m: 300}

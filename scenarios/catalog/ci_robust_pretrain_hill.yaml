@@ -1,6 +1,6 @@
 name: ci_robust_pretrain_hill
 description: >-
-  CI-sized pretraining drive (hill sequence 3) for the robustness sweep's hill scenario (sweeps/robustness.yaml).
+  CI-sized pretraining drive (hill sequence 3) for the robustness sweep's hill scenario (scenarios/sweeps/robustness.yaml).
 seed: 0
 route:
   - {biome: hill, sequence: 3, length_m: 300}

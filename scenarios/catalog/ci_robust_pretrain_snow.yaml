@@ -1,6 +1,6 @@
 name: ci_robust_pretrain_snow
 description: >-
-  CI-sized pretraining drive (snow sequence 3) for the robustness sweep's snow scenario (sweeps/robustness.yaml).
+  CI-sized pretraining drive (snow sequence 3) for the robustness sweep's snow scenario (scenarios/sweeps/robustness.yaml).
 seed: 0
 route:
   - {biome: snow, sequence: 3, length_m: 300}

@@ -1,6 +1,6 @@
 name: ci_robust_pretrain_wetland
 description: >-
-  CI-sized pretraining drive (wetland sequence 3) for the robustness sweep's wetland scenario (sweeps/robustness.yaml).
+  CI-sized pretraining drive (wetland sequence 3) for the robustness sweep's wetland scenario (scenarios/sweeps/robustness.yaml).
 seed: 0
 route:
   - {biome: wetland, sequence: 3, length_m: 300}

@@ -1,7 +1,7 @@
 name: ci_robust_snow
 description: >-
   Robustness sweep, snow (CI-sized): a head pretrained on another stretch of snow, 20 s of snow sequence 1 at
-  128x128, scored from 6 s (where sweeps/robustness.yaml starts each fault) to the end.
+  128x128, scored from 6 s (where scenarios/sweeps/robustness.yaml starts each fault) to the end.
 seed: 0
 route:
   - {biome: snow, sequence: 1, length_m: 260}
