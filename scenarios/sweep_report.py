@@ -79,7 +79,8 @@ def _table(variants: list[dict], metric: str) -> list[str]:
             ranked = m not in ("alter", *REFERENCES) and metric not in UNRANKED and "alter" in v["methods"]
             alter = v["methods"].get("alter", {}).get(metric, {}).get("values", [])
             cells.append(cell(vals, ordering_mark(alter, vals) if ranked else ""))
-        lines.append(f"| {_variant_label(v)} ({v['seeds']} seeds) | " + " | ".join(cells) + " |")
+        seeds = f"{v['seeds']} seed" + ("" if v["seeds"] == 1 else "s")
+        lines.append(f"| {_variant_label(v)} ({seeds}) | " + " | ".join(cells) + " |")
     return [*lines, ""]
 
 

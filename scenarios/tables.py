@@ -173,7 +173,10 @@ def ordering_mark(alter: list[float], other: list[float]) -> str:
 
 
 def mean_std(vals) -> str:
-    """A cell's mean ± standard deviation over seeds (population std), as every table writes it."""
+    """A cell's mean ± standard deviation over seeds (population std), as every table writes it; a single
+    seed's value alone (it has no spread to show)."""
+    if len(vals) == 1:
+        return f"{vals[0]:.3f}"
     return f"{np.mean(vals):.3f} ± {np.std(vals):.3f}"
 
 

@@ -112,7 +112,7 @@ def test_partial_sweep_writes_the_tables_it_has(tmp_path):
     todo = [("tiny_table", 0, run), ("tiny_table", 1, tmp_path / "runs" / "tiny_table-seed1"),
             ("other_table", 0, tmp_path / "runs" / "other_table-seed0")]
     text = write_tables(todo, tmp_path, tables).read_text()
-    assert "Partial: 1 of 3 runs done" in text and "No runs yet." in text and "0.500 ± 0.000" in text
+    assert "Partial: 1 of 3 runs done" in text and "No runs yet." in text and "| 0.500 |" in text
 
 
 def _old_sweep(tmp_path, profile=None):
