@@ -122,7 +122,7 @@ def parameter_plots(spec: SweepSpec, agg: dict, folder: Path, metric: str = "mio
             ax.set_xlabel(param)
             if not numeric:
                 ax.set_xticks(xs, labels, rotation=40, ha="right", fontsize=7)
-        axes[0][0].set_ylabel(f"{METRIC_NAMES[metric]} (mean ± std over seeds)")
+        axes[0][0].set_ylabel(f"{METRIC_NAMES[metric]}\n(mean ± std over seeds, other parameters)", fontsize=8)
         drawn = next((ax for ax in axes[0] if ax.get_legend_handles_labels()[0]), None)
         if drawn is not None:  # a scenario with no finished run yet draws an empty panel
             axes[0][-1].legend(*drawn.get_legend_handles_labels(), fontsize=7, loc="best")
