@@ -81,6 +81,8 @@ class SweepSpec(Strict):
                 raise ValueError(f"{path}: no values")
             if len({json.dumps(x, sort_keys=True) for x in values}) != len(values):
                 raise ValueError(f"{path}: a value is listed twice")
+            if len({_label(x) for x in values}) != len(values):
+                raise ValueError(f"{path}: two values would name the same run directory (e.g. null and 'null')")
         return v
 
     @model_validator(mode="after")
@@ -123,6 +125,9 @@ class RunSpec:
 
 
 def _label(value: Any) -> str:
+    """A value as it appears in a run's directory name: itself when short and plain, else a hash of it."""
+    if value is None:
+        return "null"
     if isinstance(value, bool | int | float | str) and re.fullmatch(r"[A-Za-z0-9_.+-]{1,40}", str(value)):
         return str(value)
     return "h" + hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()[:8]

@@ -61,6 +61,7 @@ def test_set_reaches_nested_fields_and_refuses_paths_that_lead_nowhere():
     ({"parameters": {"seed": [1, 2]}}, "the sweep sets seed itself"),
     ({"parameters": {"camera..width": [128]}}, "not a dotted field path"),
     ({"parameters": {"selection.cd_new": [0.2, 0.2]}}, "listed twice"),
+    ({"parameters": {"name_suffix": [None, "null"]}}, "two values would name the same run directory"),
     ({"parameters": {"selection.cd_new": []}}, "no values"),
     ({"seeds": 0}, "seeds: a count from 1 to 1000"),
     ({"seeds_of": {"nope": 2}}, "seeds_of: nope is not one of the scenarios"),
@@ -99,3 +100,16 @@ def test_the_bundled_robustness_sweep_expands_every_fault_kind_at_three_severiti
     one = spec.model_copy(update={"scenarios": spec.scenarios[:1]})
     runs = expand(one, "robustness")
     assert len(runs) == len(kinds) * 3 + 1 and sum(r.reference for r in runs) == 1
+
+
+def test_every_bundled_sweep_expands_to_distinct_runs_and_null_reads_as_null():
+    from scenarios.sweep_spec import SWEEPS
+
+    for path in sorted(SWEEPS.glob("*.yaml")):
+        runs = expand(load_sweep(path.stem), path.stem)
+        assert len({r.run_id for r in runs}) == len(runs), path.name
+    transition = expand(load_sweep("transition"), "transition")
+    assert len(transition) == 3 * 3 * 2
+    default = [r for r in transition if dict(r.values)["selection.inference_window_s"] is None]
+    assert len(default) == 9 and all("inference_window_s=null" in r.run_id for r in default)
+    assert load_run(default[0]).selection.inference_window_s is None
