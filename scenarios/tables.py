@@ -5,6 +5,7 @@ redone, so an interrupted sweep resumes where it stopped."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from collections import Counter
@@ -145,11 +146,8 @@ def _run_missing(missing: list[tuple[str, int, Path]], workers: int, over: dict 
     from scenarios.sweep_spec import RunSpec
 
     runs = [RunSpec(n, s, (), over or {}, d.name) for n, s, d in missing]
-    if backend is None:
-        with LocalBackend(workers) as local:
-            result = execute(runs, missing[0][2].parent.parent, local, _threads(workers), log, progress=False)
-    else:
-        result = execute(runs, missing[0][2].parent.parent, backend, _threads(workers), log, progress=False)
+    with LocalBackend(workers) if backend is None else contextlib.nullcontext(backend) as used:
+        result = execute(runs, missing[0][2].parent.parent, used, _threads(workers), log, progress=False)
     if result.failed:
         raise RuntimeError(f"tables: {len(result.failed)} run(s) failed ({', '.join(sorted(result.failed))}); the "
                            f"errors are in errors/; the rest are kept: --resume runs those again")
