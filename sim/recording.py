@@ -65,6 +65,11 @@ class LogWriter:
 
     def close(self) -> Path:
         """Write the indices and metadata, then move the log into place; returns its directory."""
+        self.finish()
+        return self.publish()
+
+    def finish(self) -> None:
+        """Write the indices and metadata into the staging directory (nothing is in place yet)."""
         o = self.odometry
         np.savez(self.tmp / "odometry.npz", t=np.array([m.t for m in o], float),
                  T_world_base=np.array([m.pose_base_in_world for m in o], float).reshape(-1, 4, 4),
@@ -81,6 +86,9 @@ class LogWriter:
             meta["classes"] = {"surface": {int(s): s.name.lower() for s in Surface},
                                "traversability": {int(c): c.name.lower() for c in Traversability}}
         (self.tmp / "log.json").write_text(json.dumps(meta, indent=1))
+
+    def publish(self) -> Path:
+        """Move the finished log into place; returns its directory."""
         publish(self.tmp, self.out)
         return self.out
 
@@ -115,7 +123,9 @@ def record_drive(world: World, spec: DriveSpec, seconds: float, out: Path | None
                 tap.measured(drive.sim.time, m)
             if progress is not None and m.sensor == "camera":
                 progress(m.frame.t)
-        return [w.close() for w in writers]
+        for w in writers:  # every output whole before any is put in place
+            w.finish()
+        return [w.publish() for w in writers]
     except BaseException:
         for w in writers:
             w.abort()

@@ -167,11 +167,19 @@ class BagWriter:
 
     def close(self) -> Path:
         """Finish the bag and move it into place; returns its directory."""
+        self.finish()
+        return self.publish()
+
+    def finish(self) -> None:
+        """Write the bag's index and metadata into the staging directory (nothing is in place yet)."""
         self.bag.close()
         inner = self.tmp / "rosbag2"
         for f in inner.iterdir():
             f.rename(self.tmp / f.name)
         inner.rmdir()
+
+    def publish(self) -> Path:
+        """Move the finished bag into place; returns its directory."""
         publish(self.tmp, self.out)
         return self.out
 

@@ -271,3 +271,16 @@ def test_online_learning_on_a_bag_equals_the_log_bit_for_bit(small_world, tmp_pa
     for i in served:
         x, y = (np.load(tmp_path / k / "predictions" / f"{i:06d}.npz")["cost"] for k in ("r_log", "r_bag"))
         assert np.array_equal(x, y, equal_nan=True)
+
+
+def test_a_bag_that_fails_to_finish_leaves_neither_output(small_world, tmp_path, monkeypatch):
+    """The log and the bag are put in place together: a bag whose index cannot be written leaves no log."""
+    from sim import ros_bag
+
+    def broken(self):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(ros_bag.BagWriter, "finish", broken)
+    with pytest.raises(OSError, match="disk full"):
+        record_drive(small_world, SPEC, 1.0, tmp_path / "log", bag=tmp_path / "bag")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
