@@ -2,7 +2,7 @@ name: forest_desert_forest
 description: >-
   Out and back through a biome never seen before: forest sequence 2, the red-sand desert, forest again, from
   heads pretrained on forest and hill. Under lite0-sim the desert's buffers lie within CD_new of the hill
-  head's bank (0.09-0.16, docs/tables.md) and train the hill head rather than make a desert head; ALTER must
+  head's bank (0.08-0.16, docs/tables.md) and train the hill head rather than make a desert head; ALTER must
   serve the forest head again on return. F15 scores the first 15 s after each entry.
 seed: 0
 route:
