@@ -24,7 +24,8 @@ FORMAT, VERSION = "alter-sensor-log", 1
 
 
 class LogWriter:
-    """Appends measurements in arrival order; ``close`` writes the stream indices and publishes the log."""
+    """Appends measurements in arrival order; ``finish`` writes the stream indices, ``publish`` puts the log in
+    place."""
 
     def __init__(self, out: Path, T_base_lidar: np.ndarray, source: dict, truth: bool = True) -> None:
         self.out = Path(out)
@@ -62,11 +63,6 @@ class LogWriter:
             t = m.truth
             np.savez(self.tmp / "truth" / f"{i:06d}.npz", surface=t.surface, range_m=t.range_m, depth_m=t.depth_m,
                      cost=t.cost, traversability=t.traversability)
-
-    def close(self) -> Path:
-        """Write the indices and metadata, then move the log into place; returns its directory."""
-        self.finish()
-        return self.publish()
 
     def finish(self) -> None:
         """Write the indices and metadata into the staging directory (nothing is in place yet)."""

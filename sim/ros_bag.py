@@ -36,7 +36,8 @@ def ns(t: float) -> int:
 
 
 class BagWriter:
-    """Appends measurements in arrival order as ROS 2 messages; ``close`` publishes the bag directory."""
+    """Appends measurements in arrival order as ROS 2 messages; ``finish`` closes the bag, ``publish`` puts its
+    directory in place."""
 
     def __init__(self, out: Path, T_base_lidar: np.ndarray, T_base_camera: np.ndarray, source: dict) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
@@ -164,11 +165,6 @@ class BagWriter:
         self._write("camera", t, image)
 
     # --- closing ----------------------------------------------------------------------------------------
-
-    def close(self) -> Path:
-        """Finish the bag and move it into place; returns its directory."""
-        self.finish()
-        return self.publish()
 
     def finish(self) -> None:
         """Write the bag's index and metadata into the staging directory (nothing is in place yet)."""
