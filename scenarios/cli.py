@@ -112,6 +112,31 @@ def _open_rerun(path: Path | None, name: str, methods: tuple[str, ...] = ()):
     return RerunLog(path, name, methods)
 
 
+def _realism(args: argparse.Namespace) -> int:
+    _distinct_names(args.biome)
+    if args.width % 32 or (args.height // 2) % 32 or args.height % 2:
+        raise ValueError(f"--width {args.width} --height {args.height}: the width and the top half's height must be "
+                         f"multiples of 32 (as the model takes them)")
+    lights = tuple(dict.fromkeys(args.light)) if args.light else (None,)
+    for light in lights:
+        if light is not None:
+            _light_flag(light)
+    for b in args.biome:
+        for seq in (1, 2):
+            from sim.world.world_size import route_world_seed
+
+            _drive_world(b, args.seconds, route_world_seed(args.seed, [(b, seq)]),
+                         f"--biome {b} for --seconds {args.seconds:g}")
+    check_output_dir(Path(args.out), args.overwrite)
+    from scenarios.realism import RealismSpec, write_realism
+
+    spec = RealismSpec(tuple(args.biome), tuple(None if x == "base" else x for x in lights), args.seconds, args.hz,
+                       args.seed, args.width, args.height)
+    write_atomically(Path(args.out), lambda tmp: write_realism(tmp, spec, lambda line: print(line, flush=True)))
+    print(f"realism: wrote {args.out} (realism.md, realism.json, samples_<biome>.jpg)", flush=True)
+    return 0
+
+
 def _distances(args: argparse.Namespace) -> int:
     from alter.log import LogError, SensorLog
     from sim.output_dir import json_output
@@ -398,7 +423,8 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 HANDLERS = {"preview": _preview, "labels": _labels, "run": _run, "list": _list, "tables": _tables, "record": _record,
-            "distances": _distances, "calibrate": _calibrate, "gate": gate_command, "bench": _bench,
+            "distances": _distances, "realism": _realism, "calibrate": _calibrate, "gate": gate_command,
+            "bench": _bench,
             "replay": _replay, "sweep": sweep_command}
 
 

@@ -196,6 +196,24 @@ def _add_distances(sub) -> None:
     dist.set_defaults(handler="distances")
 
 
+def _add_realism(sub) -> None:
+    r = sub.add_parser("realism", help="how hard the world is for a camera: the colour-only ceiling, shade, "
+                                       "sequence distances and render time per biome and light")
+    r.add_argument("--biome", action="append", required=True,
+                   help=f"bundled biome name ({BIOMES}) or a biome YAML path; repeat for several")
+    r.add_argument("--light", action="append", default=None,
+                   help="a light preset (name or YAML path) to drive under instead of the biome's own sky; repeat "
+                        "for several ('base' is the biome's own sky)")
+    r.add_argument("--seconds", type=_number(float, 2, 120), default=12.0,
+                   help="simulated seconds each sequence is driven (2-120)")
+    r.add_argument("--hz", type=_number(float, 0.5, 10), default=2.0, help="camera frames per simulated second")
+    r.add_argument("--width", type=PIXELS, default=512, help="image width (a multiple of 32)")
+    r.add_argument("--height", type=PIXELS, default=384, help="image height (its top half a multiple of 32)")
+    _outputs(r, "out/realism", "output directory (realism.json, realism.md, samples_<biome>.jpg)")
+    r.add_argument("--seed", type=SEED, default=0)
+    r.set_defaults(handler="realism")
+
+
 def _add_calibrate(sub) -> None:
     cal = sub.add_parser("calibrate", help="choose model selection's thresholds for this encoder from sensor logs")
     cal.add_argument("log", nargs="+", help="sensor log directories, each [ENVIRONMENT=]PATH (by default a log "
@@ -294,7 +312,7 @@ def _add_replay(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="alter-sim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances,
+    for add in (_add_preview, _add_labels, _add_run, _add_list, _add_tables, _add_record, _add_distances, _add_realism,
                 _add_calibrate, _add_gate, _add_bench, _add_replay, _add_sweep):
         add(sub)
     return parser

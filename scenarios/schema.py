@@ -4,7 +4,6 @@ field and what is wrong (``ScenarioError``); nothing is written before a file ha
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 from typing import Any, Literal
 
@@ -22,7 +21,7 @@ from sim.world.lighting import LightEvent, LightSchedule, validate_light_spec
 from sim.world.limits import MAX_ROUTE_M, WorldSizeError
 from sim.world.route import RouteSpec, Segment
 from sim.world.terrain_spec import TerrainSpec
-from sim.world.world_size import check_world_size
+from sim.world.world_size import check_world_size, route_world_seed
 from sim.yaml_file import YamlFileError, first_problem, read_budget, read_mapping
 
 METHODS = tuple(METHOD_TABLE)
@@ -275,8 +274,7 @@ class Scenario(Strict):
     @property
     def world_seed(self) -> int:
         """The world's seed: stable in the scenario seed and the route's (biome, sequence) pairs."""
-        key = f"{self.seed}|" + "|".join(f"{s.biome}:{s.sequence}" for s in self.route)
-        return int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
+        return route_world_seed(self.seed, [(s.biome, s.sequence) for s in self.route])
 
     @model_validator(mode="after")
     def _world_size(self) -> Scenario:

@@ -4,6 +4,8 @@ grid counted, then checked against ``sim/world/limits.py``. ``World`` runs this 
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from sim.world.limits import check_biome_count, check_grid, check_objects, check_renderable, check_route_length
@@ -15,6 +17,13 @@ from sim.world.tiles import TileGrid, tile_grid
 def world_seeds(seed: int) -> list[np.random.SeedSequence]:
     """The independent streams of a world: trail, terrain, objects, textures."""
     return np.random.SeedSequence(seed).spawn(4)
+
+
+def route_world_seed(seed: int, pairs: list[tuple[str, int]]) -> int:
+    """A world's seed from a scenario seed and its route's (biome, sequence) pairs: stable in both, so sequence 2
+    of a biome is another stretch of country than sequence 1."""
+    key = f"{seed}|" + "|".join(f"{b}:{s}" for b, s in pairs)
+    return int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
 
 
 def world_trail(route: RouteSpec, seed: int) -> Trail:
