@@ -117,6 +117,12 @@ def _realism(args: argparse.Namespace) -> int:
     if args.width % 32 or (args.height // 2) % 32 or args.height % 2:
         raise ValueError(f"--width {args.width} --height {args.height}: the width and the top half's height must be "
                          f"multiples of 32 (as the model takes them)")
+    from sim.sensors.camera_profile import load_profile as load_camera_profile
+
+    try:
+        load_camera_profile(args.camera)
+    except ValueError as exc:
+        raise ValueError(f"--camera: {exc}") from None
     lights = tuple(dict.fromkeys(args.light)) if args.light else (None,)
     for light in lights:
         if light is not None:
@@ -131,7 +137,7 @@ def _realism(args: argparse.Namespace) -> int:
     from scenarios.realism import RealismSpec, write_realism
 
     spec = RealismSpec(tuple(args.biome), tuple(None if x == "base" else x for x in lights), args.seconds, args.hz,
-                       args.seed, args.width, args.height)
+                       args.seed, args.width, args.height, args.camera)
     write_atomically(Path(args.out), lambda tmp: write_realism(tmp, spec, lambda line: print(line, flush=True)))
     print(f"realism: wrote {args.out} (realism.md, realism.json, samples_<biome>.jpg)", flush=True)
     return 0

@@ -207,6 +207,8 @@ def _add_realism(sub) -> None:
     r.add_argument("--seconds", type=_number(float, 2, 120), default=12.0,
                    help="simulated seconds each sequence is driven (2-120)")
     r.add_argument("--hz", type=_number(float, 0.5, 10), default=2.0, help="camera frames per simulated second")
+    r.add_argument("--camera", default="ideal", help="camera profile: a bundled name (sim/cameras: ideal, atv) or "
+                                                     "a YAML path")
     r.add_argument("--width", type=PIXELS, default=512, help="image width (a multiple of 32)")
     r.add_argument("--height", type=PIXELS, default=384, help="image height (its top half a multiple of 32)")
     _outputs(r, "out/realism", "output directory (realism.json, realism.md, samples_<biome>.jpg)")

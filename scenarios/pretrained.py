@@ -25,6 +25,7 @@ from alter.pretrain import pretrain
 from scenarios.closed_loop import run_drive
 from scenarios.schema import Scenario, load_scenario
 from scenarios.world_setup import drive_spec_for, world_for
+from sim.sensors.camera_profile import profile_path as camera_profile_path
 from sim.world.biome import resolve_biome_path
 
 
@@ -65,8 +66,10 @@ def heads_key(sources: list[Scenario], config: LearnerConfig, input_size: tuple[
 
 
 def biome_digests(sources: list[Scenario]) -> dict[str, str]:
-    """sha256 of each biome file the scenarios drive (a scenario names a file; its contents shape the drive)."""
+    """sha256 of each biome file the scenarios drive and of each camera profile they see it through (a scenario
+    names a file; its contents shape the drive)."""
     paths = {seg.biome: resolve_biome_path(seg.biome) for s in sources for seg in s.route}
+    paths.update({f"camera:{s.camera.profile}": camera_profile_path(s.camera.profile) for s in sources})
     return {name: hashlib.sha256(path.read_bytes()).hexdigest() for name, path in sorted(paths.items())}
 
 

@@ -25,6 +25,7 @@ from scenarios.colour_ceiling import Sample, colour_ceiling
 from sim.drive import Drive, DriveSpec
 from sim.mjscene import sun_direction
 from sim.sensors.camera import CameraSpec
+from sim.sensors.camera_profile import DEFAULT_PROFILE
 from sim.world.classes import GROUND_SURFACES, Surface
 from sim.world.lighting import validate_light_spec
 from sim.world.route import drive_route
@@ -48,6 +49,8 @@ class RealismSpec:
     seed: int = 0
     width: int = 512
     height: int = 384
+    camera: str = DEFAULT_PROFILE
+    """The camera profile every drive renders through (``sim/cameras``)."""
 
 
 @dataclass
@@ -86,8 +89,9 @@ def drive_samples(biome: str, light: str | None, sequence: int, spec: RealismSpe
     seed = route_world_seed(spec.seed, [(biome, sequence)])
     world = World(WorldSpec(route=drive_route(biome, spec.seconds), seed=seed))
     events = () if light is None else (validate_light_spec({"at_s": 0.0, "preset": light}, "--light"),)
-    drive = Drive(world, DriveSpec(camera_hz=spec.camera_hz, camera=CameraSpec.for_output(spec.width, spec.height),
-                                   lidar=None, truth=True, seed=spec.seed, light=events))
+    camera = CameraSpec.for_output(spec.width, spec.height, spec.camera)
+    drive = Drive(world, DriveSpec(camera_hz=spec.camera_hz, camera=camera, lidar=None, truth=True, seed=spec.seed,
+                                   light=events))
     samples, images, shade = [], [], {"trail": [0, 0], "ground": [0, 0]}
     try:
         for m in drive.run(spec.seconds):
@@ -191,7 +195,7 @@ def sample_sheet(drives: list[DriveSamples], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(drives), SHEET_FRAMES, figsize=(3.2 * SHEET_FRAMES, 2.55 * len(drives)), dpi=100,
+    fig, axes = plt.subplots(len(drives), SHEET_FRAMES, figsize=(3.2 * SHEET_FRAMES, 2.8 * len(drives)), dpi=100,
                              squeeze=False)
     for row, d in zip(axes, drives, strict=True):
         picks = np.linspace(0, len(d.images) - 1, SHEET_FRAMES).round().astype(int)
@@ -208,7 +212,8 @@ def realism_md(rows: list[dict], spec: RealismSpec) -> str:
     """The figures as a Markdown table, one row per (biome, light)."""
     head = ("| biome | light | colour ceiling mIoU (seq 1 held out) | seq 1 -> seq 2 | low / medium / high IoU | "
             "trail in shade | ground in shade | seq 2 to seq 1 distance | to nearest other biome | render ms |")
-    lines = [f"Drives of {spec.seconds:g} s at {spec.camera_hz:g} Hz, {spec.width}x{spec.height}, seed {spec.seed}.",
+    lines = [f"Drives of {spec.seconds:g} s at {spec.camera_hz:g} Hz, {spec.width}x{spec.height}, camera profile "
+             f"{spec.camera}, seed {spec.seed}.",
              "", head, "|" + "---|" * 10]
     for r in rows:
         c = r["colour_ceiling"]
@@ -232,7 +237,7 @@ def write_realism(out: Path, spec: RealismSpec, progress: Callable[[str], None] 
 
     doc = {"spec": {"biomes": list(spec.biomes), "lights": [x or "own sky" for x in spec.lights],
                     "seconds": spec.seconds, "camera_hz": spec.camera_hz, "seed": spec.seed,
-                    "width": spec.width, "height": spec.height},
+                    "width": spec.width, "height": spec.height, "camera": spec.camera},
            "cpu": cpu_name(),
            "torch_capability": torch.backends.cpu.get_cpu_capability(),
            "rows": rows}

@@ -15,6 +15,8 @@ from scenarios.methods import METHODS as METHOD_TABLE
 from scenarios.selection_profile import load_profile
 from sim.faults.fault import FAULTS
 from sim.faults.schedule import sensor_of
+from sim.sensors.camera_profile import DEFAULT_PROFILE as DEFAULT_CAMERA_PROFILE
+from sim.sensors.camera_profile import load_profile as load_camera_profile
 from sim.world.biome import BiomeError, load_biome
 from sim.world.lighting import MAX_EVENTS as MAX_LIGHT_EVENTS
 from sim.world.lighting import LightEvent, LightSchedule, validate_light_spec
@@ -57,11 +59,20 @@ class RouteSegment(Strict):
 
 
 class CameraSettings(Strict):
-    """Output image size (pixels) and frame rate (Hz)."""
+    """Output image size (pixels), frame rate (Hz) and the camera profile."""
 
     width: int = Field(512, ge=64, le=2048)
     height: int = Field(384, ge=64, le=2048)
     hz: float = Field(1.4, gt=0, le=30)
+    profile: str = Field(DEFAULT_CAMERA_PROFILE, min_length=1, max_length=4096)
+    """The camera profile (``sim/cameras``: a bundled name or a YAML path): the sun's shade and what the camera
+    does after the lens."""
+
+    @field_validator("profile")
+    @classmethod
+    def _profile_loads(cls, v: str) -> str:
+        load_camera_profile(v)  # a CameraProfileError (a ValueError) names the file and the field
+        return v
 
     @model_validator(mode="after")
     def _fits_the_model(self) -> CameraSettings:

@@ -26,7 +26,7 @@ def drive_spec_for(sc: Scenario, truth: bool = True) -> DriveSpec:
     """Camera rendered at twice its output size (as the default 1024x750 -> 512x384), LiDAR, autopilot and
     the light events; the sensors' draws seeded from the scenario's sensor seed."""
     c = sc.camera
-    camera = CameraSpec.for_output(c.width, c.height)
+    camera = CameraSpec.for_output(c.width, c.height, c.profile)
     lidar = LidarSpec(rpm=sc.lidar.rpm, range_noise_m=sc.lidar.range_noise_m)
     return DriveSpec(camera_hz=c.hz, camera=camera, lidar=lidar, driver=DriverSpec(target_speed_mps=sc.speed_mps),
                      truth=truth, seed=sc.sensors_seed, light=sc.light_events())

@@ -79,11 +79,13 @@ class Drive:
         self.sim.reset()
         self.faults = faults if faults is not None else FaultSchedule()
         self.delivery = Delivery()
-        seeds = np.random.SeedSequence([seed, 7]).spawn(3)
+        seeds = np.random.SeedSequence([seed, 7]).spawn(4)
         self.driver = PurePursuitDriver(self.world.trail, self.spec.driver,
                                         rear_axle_offset_m=-self.spec.atv.wheelbase_m / 2)
         self.odometry = Odometry(self.spec.odometry, np.random.default_rng(seeds[0]))
         self.lidar_rng = np.random.default_rng(seeds[1])
+        if self.camera is not None:
+            self.camera.reset(np.random.default_rng(seeds[3]))
         self.step_index = 0
         self._sweep_t: list[float] = []
         self._sweep_T: list[np.ndarray] = []
