@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import platform
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,6 +13,7 @@ from scenarios.bench.common import peak_rss_mb, timed
 from sim.drive import Drive, DriveSpec
 from sim.mjscene import HIDDEN_GROUP, VISIBLE_GROUP
 from sim.sensors.camera import Camera, CameraSpec
+from sim.sensors.camera_profile import bundled_profiles, load_profile
 from sim.truth import frame_truth
 from sim.vehicle.atv import COLLISION_GROUP
 from sim.world.route import RouteSpec, Segment
@@ -44,6 +46,32 @@ def _physics_rtf(drive: Drive, sim_s: float) -> float:
     return steps * drive.sim.dt / (time.perf_counter() - t0)
 
 
+def _render_by_camera(drive: Drive, reps: int) -> dict[str, float]:
+    """Median render ms of the drive's view through each bundled camera profile and variants of ``atv``."""
+    import tempfile
+
+    import yaml
+
+    atv = load_profile("atv").model_dump(mode="json")
+    variants = {f"atv shadow map {n}": {**atv, "shadows": {**atv["shadows"], "map_px": n}} for n in (1024, 4096)}
+    variants["atv shadows only"] = {**atv, "exposure": None, "white_balance": None, "vignetting": 0.0,
+                                    "lens_blur_px": 0.0, "shutter_s": 0.0, "read_noise": 0.0, "shot_noise": 0.0,
+                                    "jpeg_quality": 0}
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        names = {p: p for p in bundled_profiles()}
+        for label, doc in variants.items():
+            path = Path(tmp) / f"{len(names)}.yaml"
+            path.write_text(yaml.safe_dump(doc))
+            names[label] = str(path)
+        for label, profile in names.items():
+            camera = Camera(drive.sim.camera_view(), CameraSpec(profile=profile))
+            camera.render()
+            out[label] = round(timed(camera.render, reps)[0], 1)
+            camera.close()
+    return out
+
+
 def bench_sim(quick: bool = False) -> dict:
     """All figures of ``bench sim``; ``quick`` uses a 300 m route and fewer repeats."""
     route = RouteSpec(segments=(Segment("forest", 150.0), Segment("hill", 150.0))) if quick else RouteSpec()
@@ -72,6 +100,7 @@ def bench_sim(quick: bool = False) -> dict:
     direct.close()
     truth_ms, _ = timed(lambda: frame_truth(world, frame.K, frame.pose_camera_in_world, 512, 384,
                                              drive.sim.body_box()), reps)
+    by_camera = _render_by_camera(drive, reps)
     rtf = _physics_rtf(drive, 5.0 if quick else 30.0)
     drive.close()
     return {
@@ -89,6 +118,9 @@ def bench_sim(quick: bool = False) -> dict:
         "render_ms_512x384": round(render_ms, 1),
         "render_note": "native 1024x750 render resized to 512x384; direct is a 512x384 render",
         "render_ms_direct_512x384": round(direct_ms, 1),
+        "render_ms_by_camera": by_camera,
+        "render_by_camera_note": "512x384 through each bundled camera profile and the atv profile with other shadow "
+                                 "map sizes ('atv shadow map N'), and with its shadows alone ('atv shadows only')",
         "truth_ms_per_frame": round(truth_ms, 1),
         "physics_realtime_factor": round(rtf, 1),
         "peak_rss_mb": round(peak_rss_mb(), 0),
