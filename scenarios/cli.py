@@ -127,10 +127,10 @@ def _realism(args: argparse.Namespace) -> int:
     for light in lights:
         if light is not None:
             _light_flag(light)
+    from sim.world.world_size import route_world_seed
+
     for b in args.biome:
         for seq in (1, 2):
-            from sim.world.world_size import route_world_seed
-
             _drive_world(b, args.seconds, route_world_seed(args.seed, [(b, seq)]),
                          f"--biome {b} for --seconds {args.seconds:g}")
     check_output_dir(Path(args.out), args.overwrite)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from scenarios.metrics import Confusion
+
 N_CLASSES = 3
 MAX_TRAIN_PIXELS = 4000
 """Pixels drawn per training frame (stratified by class): enough for 16 weights per class."""
@@ -74,21 +76,13 @@ def _training_set(samples: Sequence[Sample], rng: np.random.Generator) -> tuple[
     return np.concatenate(xs), np.concatenate(ys)
 
 
-def miou(confusion: np.ndarray) -> float:
-    """Mean IoU over the classes that occur in truth or prediction, from a (C, C) confusion matrix."""
-    tp = np.diag(confusion).astype(float)
-    union = confusion.sum(0) + confusion.sum(1) - tp
-    seen = union > 0
-    return float(np.mean(tp[seen] / union[seen])) if seen.any() else float("nan")
-
-
 @dataclass(frozen=True)
 class Ceiling:
     """What the linear classifier read of the held-out frames."""
 
-    miou: float
-    iou: tuple[float, ...]
-    """Per class (low, medium, high); NaN where a class never occurs."""
+    miou: float | None
+    iou: tuple[float | None, ...]
+    """Per class (low, medium, high); None where a class is in neither truth nor prediction."""
     train_frames: int
     test_frames: int
     test_pixels: int
@@ -100,7 +94,7 @@ class Ceiling:
 
 def colour_ceiling(train: Sequence[Sample], test: Sequence[Sample], seed: int = 0) -> Ceiling:
     """Fit a class-balanced multinomial logistic regression on ``train``'s pixels and score ``test``'s: IoU per
-    class accumulated over all test pixels (as the paper's metrics are)."""
+    class accumulated over all test pixels, as a run's metrics are (``scenarios.metrics.Confusion``)."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.preprocessing import StandardScaler
 
@@ -109,18 +103,10 @@ def colour_ceiling(train: Sequence[Sample], test: Sequence[Sample], seed: int = 
     x, y = _training_set(train, np.random.default_rng(seed))
     scaler = StandardScaler().fit(x)
     clf = LogisticRegression(max_iter=500, class_weight="balanced").fit(scaler.transform(x), y)
-    confusion = np.zeros((N_CLASSES, N_CLASSES), np.int64)
-    pixels = 0
+    confusion = Confusion()
     for s in test:
         xt, yt = _scored(s)
-        if len(yt) == 0:
-            continue
-        pred = clf.predict(scaler.transform(xt)).astype(np.int64)
-        confusion += np.bincount(yt.astype(np.int64) * N_CLASSES + pred,
-                                 minlength=N_CLASSES**2).reshape(N_CLASSES, N_CLASSES)
-        pixels += len(yt)
-    tp = np.diag(confusion).astype(float)
-    union = confusion.sum(0) + confusion.sum(1) - tp
-    iou = tuple(float(t / u) if u > 0 else float("nan") for t, u in zip(tp, union, strict=True))
-    return Ceiling(miou(confusion), iou, len(train), len(test), pixels)
+        if len(yt):
+            confusion.add(yt, clf.predict(scaler.transform(xt)).astype(np.intp))
+    return Ceiling(confusion.miou(), tuple(confusion.iou()), len(train), len(test), confusion.pixels)
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scenarios.bench.common import timed
 from scenarios.colour_ceiling import Sample, colour_ceiling
 from sim.drive import Drive, DriveSpec
 from sim.mjscene import sun_direction
@@ -35,6 +36,8 @@ from sim.world.world_size import route_world_seed
 SHADE_STRIDE = 2
 """Every SHADE_STRIDE-th pixel in both directions is tested for shade (a quarter of them)."""
 SEQUENCES = (1, 2)
+RENDER_REPEATS = 5
+"""Renders timed at a drive's end (their median is reported)."""
 
 
 @dataclass(frozen=True)
@@ -107,7 +110,8 @@ def drive_samples(biome: str, light: str | None, sequence: int, spec: RealismSpe
             shade["trail"][1] += int(trail.sum())
             shade["ground"][0] += int(dark.sum())
             shade["ground"][1] += len(dark)
-        render_ms = _render_ms(drive)
+        drive.camera.render()  # a warm-up draw
+        render_ms = timed(drive.camera.render, RENDER_REPEATS)[0]
     finally:
         drive.close()
     if len(samples) < 2:
@@ -119,17 +123,6 @@ def drive_samples(biome: str, light: str | None, sequence: int, spec: RealismSpe
         return dark / total if total else float("nan")
 
     return DriveSamples(biome, light, sequence, samples, images, share("trail"), share("ground"), render_ms)
-
-
-def _render_ms(drive: Drive, repeats: int = 5) -> float:
-    """Median wall time (ms) of rendering the camera's current view (after one warm-up render)."""
-    drive.camera.render()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        drive.camera.render()
-        times.append((time.perf_counter() - t0) * 1e3)
-    return float(np.median(times))
 
 
 def _embeddings(drives: list[DriveSamples], spec: RealismSpec) -> dict[tuple, object]:
@@ -219,7 +212,7 @@ def realism_md(rows: list[dict], spec: RealismSpec) -> str:
         c = r["colour_ceiling"]
         other = r["seq2_to_nearest_other_biome"]
         lines.append(f"| {r['biome']} | {r['light']} | {c['miou']:.3f} | {r['colour_ceiling_seq2']['miou']:.3f} | "
-                     f"{' / '.join(f'{v:.2f}' for v in c['iou'])} | {r['trail_in_shade']:.1%} | "
+                     f"{' / '.join('-' if v is None else f'{v:.2f}' for v in c['iou'])} | {r['trail_in_shade']:.1%} | "
                      f"{r['ground_in_shade']:.1%} | {r['seq2_to_seq1_distance']:.3f} | "
                      f"{'-' if other is None else f'{other:.3f}'} | {r['render_ms']:.0f} |")
     return "\n".join(lines) + "\n"

@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -134,6 +135,17 @@ def read_model(path: Path, model, what: str, error: type[ValueError]):
         return model.model_validate(raw)
     except ValidationError as exc:
         raise error(f"{path}: {first_problem(exc)}") from None
+
+
+def read_model_cached(path: Path, model, what: str, error: type[ValueError]):
+    """``read_model``, cached while the file is unchanged (its resolved path, mtime and size)."""
+    stat = path.stat()
+    return _read_model_cached(path.resolve(), stat.st_mtime_ns, stat.st_size, model, what, error)
+
+
+@lru_cache(maxsize=256)
+def _read_model_cached(path: Path, mtime_ns: int, size: int, model, what: str, error: type[ValueError]):
+    return read_model(path, model, what, error)
 
 
 def bundled_or_file(name: str, directory: Path, what: str, bundled: list[str]) -> Path:

@@ -8,13 +8,12 @@ wrong type is an error that names the file and the field.
 
 from __future__ import annotations
 
-from functools import lru_cache
 from pathlib import Path
 from typing import Annotated
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from sim.yaml_file import bundled_or_file, read_model
+from sim.yaml_file import bundled_or_file, read_model_cached
 
 CAMERA_DIR = Path(__file__).resolve().parent.parent / "cameras"
 DEFAULT_PROFILE = "ideal"
@@ -105,11 +104,4 @@ def profile_path(name_or_path: str) -> Path:
 
 def load_profile(name_or_path: str) -> CameraProfile:
     """A camera profile by bundled name (``atv``) or YAML path; CameraProfileError naming the file otherwise."""
-    path = profile_path(name_or_path)
-    stat = path.stat()
-    return _load(path.resolve(), stat.st_mtime_ns, stat.st_size)
-
-
-@lru_cache(maxsize=64)
-def _load(path: Path, mtime_ns: int, size: int) -> CameraProfile:
-    return read_model(path, CameraProfile, "camera profile", CameraProfileError)
+    return read_model_cached(profile_path(name_or_path), CameraProfile, "camera profile", CameraProfileError)

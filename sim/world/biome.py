@@ -7,14 +7,13 @@ names the field.
 
 from __future__ import annotations
 
-from functools import lru_cache
 from pathlib import Path
 from typing import Annotated
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from sim.world.limits import MAX_DENSITY_PER_HA
-from sim.yaml_file import read_model
+from sim.yaml_file import read_model_cached
 
 BIOME_DIR = Path(__file__).resolve().parent.parent / "biomes"
 
@@ -179,11 +178,4 @@ def resolve_biome_path(name_or_path: str | Path) -> Path:
 
 def load_biome(name_or_path: str | Path) -> Biome:
     """Load and validate a biome by bundled name or file path (cached while the file is unchanged)."""
-    path = resolve_biome_path(name_or_path)
-    stat = path.stat()
-    return _load(path.resolve(), stat.st_mtime_ns, stat.st_size)
-
-
-@lru_cache(maxsize=256)
-def _load(path: Path, mtime_ns: int, size: int) -> Biome:
-    return read_model(path, Biome, "biome", BiomeError)
+    return read_model_cached(resolve_biome_path(name_or_path), Biome, "biome", BiomeError)
