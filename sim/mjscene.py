@@ -184,10 +184,13 @@ def _add_tiles(spec: mujoco.MjSpec, world: World, painter: GroundPainter) -> lis
     return names
 
 
-def _palette(world: World, material: str, biome: int) -> list:
+def _palette(world: World, material: str, biome: int) -> tuple[list, list]:
+    """A material's own colours in a biome, and the colours of the ground it can be mistaken for there."""
     b = world.biomes[biome]
-    return {"trunk": [b.trees.trunk_color], "crown": b.trees.crown_colors, "bushes": b.bushes.colors,
-            "rocks": b.rocks.colors, "logs": b.logs.colors}[material]
+    trail = list(b.trail.colors) + [b.trail.rut_color]
+    return {"trunk": ([b.trees.trunk_color], trail), "crown": (b.trees.crown_colors, b.grass.tall_colors),
+            "bushes": (b.bushes.colors, list(b.grass.short_colors) + list(b.grass.tall_colors)),
+            "rocks": (b.rocks.colors, trail), "logs": (b.logs.colors, trail + [b.grass.dirt_color])}[material]
 
 
 def _add_objects(spec: mujoco.MjSpec, world: World, parts: list[ObjectPart], tile_names: list[list[str]],
@@ -201,7 +204,9 @@ def _add_objects(spec: mujoco.MjSpec, world: World, parts: list[ObjectPart], til
         for b in np.unique(part.biome):
             mat = f"{part.material}_{b}"
             if mat not in made:
-                img = paint_atlas(_palette(world, part.material, int(b)), rng)
+                own, lookalike = _palette(world, part.material, int(b))
+                img = paint_atlas(own, rng, lookalike=lookalike,
+                                  overlap=world.biomes[int(b)].texture.colour_overlap)
                 tex = spec.add_texture(name=f"tx_{mat}", type=mujoco.mjtTexture.mjTEXTURE_2D,
                                        width=img.shape[1], height=img.shape[0], nchannel=3)
                 tex.data = img.tobytes()

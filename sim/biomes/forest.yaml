@@ -53,3 +53,4 @@ texture:
   grain_contrast: 0.55
   patch_contrast: 0.35
   texels_per_m: 10
+  colour_overlap: 0.0

@@ -54,3 +54,4 @@ texture:
   grain_contrast: 0.5
   patch_contrast: 0.45
   texels_per_m: 10
+  colour_overlap: 0.0

@@ -127,11 +127,15 @@ class SkySpec(_Strict):
 
 
 class TextureSpec(_Strict):
-    """Texture noise: how much texel-scale grain and patch-scale colour variation each surface gets."""
+    """Texture noise (how much texel-scale grain and patch-scale colour variation each surface gets) and how far
+    the colours of what cannot be driven overlap with those of what can."""
 
     grain_contrast: float = Field(ge=0, le=1)
     patch_contrast: float = Field(ge=0, le=1)
     texels_per_m: int = Field(ge=2, le=32)
+    colour_overlap: float = Field(ge=0, le=1, description=(
+        "share of each object kind's colour patches painted from the ground it is mistaken for: bushes from the "
+        "grass, crowns from the tall grass, rocks, logs and bark from the trail"))
 
 
 class Biome(_Strict):

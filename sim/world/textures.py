@@ -106,17 +106,28 @@ def _palette_blend(colors: list[tuple[float, float, float]], t: np.ndarray) -> n
     return out
 
 
+def borrowed_patches(overlap: float) -> set[int]:
+    """Which of an atlas's ATLAS_GRID^2 patches wear the look-alike palette at this overlap: the first
+    round(overlap * n) of a fixed stride through them, so the share is exact and spread over the atlas."""
+    n = ATLAS_GRID * ATLAS_GRID
+    return {(k * 7) % n for k in range(round(overlap * n))}
+
+
 def paint_atlas(
-    colors: list[tuple[float, float, float]], rng: np.random.Generator, size: int = 256, contrast: float = 0.35
+    colors: list[tuple[float, float, float]], rng: np.random.Generator, size: int = 256, contrast: float = 0.35,
+    lookalike: list[tuple[float, float, float]] | None = None, overlap: float = 0.0,
 ) -> np.ndarray:
-    """A (size, size, 3) atlas of ATLAS_GRID^2 patches, patch k in colour k % len(colors), each jittered."""
+    """A (size, size, 3) atlas of ATLAS_GRID^2 patches, patch k in colour k % len(colors), each jittered; an
+    ``overlap`` share of them in ``lookalike``'s colours instead (what the object can be mistaken for)."""
     g = ATLAS_GRID
     p = size // g
     grain = tileable_detail(rng, size)
     atlas = np.zeros((size, size, 3), np.float32)
+    borrowed = borrowed_patches(overlap) if lookalike else set()
     for k in range(g * g):
         tint = rng.uniform(0.85, 1.15) * rng.uniform(0.96, 1.04, 3)  # brightness, and a little hue
-        base = np.asarray(colors[k % len(colors)], np.float32) * tint
+        palette = lookalike if k in borrowed else colors
+        base = np.asarray(palette[k % len(palette)], np.float32) * tint
         r, c = divmod(k, g)
         atlas[r * p:(r + 1) * p, c * p:(c + 1) * p] = base
     atlas *= (1 + contrast * 1.5 * grain)[..., None]
