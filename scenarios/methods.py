@@ -28,6 +28,9 @@ class Method:
     each_start: bool = False
     """Adapts one head without model selection: with several pretrained heads it runs from each and its
     figures are their mean (the paper's protocol for such methods, Sec. V-C; scenario ``ablation_starts``)."""
+    supervised: bool = False
+    """Trained offline on the perfect truth of the scenario's ``supervised_from`` drives (by default its
+    ``pretrained`` ones), never adapted: it runs only where a scenario names it, having such drives."""
 
     @property
     def reference(self) -> bool:
@@ -48,6 +51,17 @@ def _lidar_only(sc, cache, cfg, heads):
     return LidarOnly()
 
 
+def _offline_supervised(sc, cache, cfg, heads):
+    """The paper's GANAV rows in spirit: ALTER's network trained offline on truth, one head, no adaptation,
+    no model selection and no LiDAR fallback (an image model alone)."""
+    from alter.learner import AlterLearner
+    from scenarios.pretrained import supervised_heads
+
+    head = supervised_heads(sc, cache)
+    return AlterLearner(cache, dataclasses.replace(cfg, adapt=False, model_selection=False, lidar_fallback=False),
+                        head)
+
+
 def _adaptive_svm(sc, cache, cfg, heads):
     from alter.adaptive_svm import AdaptiveSvm, SvmConfig
 
@@ -61,9 +75,12 @@ METHODS: dict[str, Method] = {
     "alter_no_adapt": Method("ALTER w/o adaptation", "C2", _alter(adapt=False), alter_family=True),
     "lidar_only": Method("LiDAR-only", "C3", _lidar_only, in_samples=True),
     "adaptive_svm": Method("Adaptive SVM", "C4", _adaptive_svm),
+    "offline_supervised": Method("Offline supervised (truth)", "C5", _offline_supervised, supervised=True),
     "ssl_labels": Method("Self-supervised labels*", "C7", None, in_samples=True),
 }
 ALTER_FAMILY = tuple(n for n, m in METHODS.items() if m.alter_family)
+DEFAULT_METHODS = tuple(n for n, m in METHODS.items() if not m.supervised)
+"""What a scenario that names no methods runs: every method that needs no drives of truth."""
 REFERENCES = tuple(n for n, m in METHODS.items() if m.reference)
 LABELS = {n: m.display for n, m in METHODS.items()}
 COLOURS = {n: m.colour for n, m in METHODS.items()}

@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from alter.config import CostConfig, LabelConfig
 from alter.model.frame_cache import ModelInput
+from scenarios.methods import DEFAULT_METHODS
 from scenarios.methods import METHODS as METHOD_TABLE
 from scenarios.selection_profile import load_profile
 from sim.faults.fault import FAULTS
@@ -209,10 +210,13 @@ class Scenario(Strict):
     faults: list[Fault] = Field([], max_length=256)
     faults_may_overlap: bool = False
     """Two faults of one sensor at once are an error unless this is set."""
-    methods: list[Literal[METHODS]] = Field(list(METHODS), min_length=1)
+    methods: list[Literal[METHODS]] = Field(list(DEFAULT_METHODS), min_length=1)
     evaluation: list[Window] = Field(min_length=1, max_length=1000)
     pretrained: list[str] = Field([], max_length=8)
     """Scenarios (catalog names or paths) whose drives pretrain the starting heads; none: a fresh head."""
+    supervised_from: list[str] = Field([], max_length=8)
+    """Scenarios whose drives' perfect truth trains the offline supervised baseline (``offline_supervised``);
+    none: the ``pretrained`` ones."""
     training: Training = Training()
     selection: Selection = Selection()
     ablation_starts: Literal["each", "first"] = "each"
@@ -226,6 +230,11 @@ class Scenario(Strict):
     def light_events(self) -> tuple[LightEvent, ...]:
         """The light events, checked (``validate_light_spec``)."""
         return tuple(validate_light_spec(s, f"light[{i}]") for i, s in enumerate(self.light))
+
+    @property
+    def truth_sources(self) -> list[str]:
+        """The scenarios whose truth trains the offline supervised baseline."""
+        return self.supervised_from or self.pretrained
 
     @property
     def seconds(self) -> float:
@@ -264,8 +273,14 @@ class Scenario(Strict):
         self._profile_fits_the_camera()
         if len(set(self.methods)) != len(self.methods):
             raise ValueError("methods: a method is listed twice")
-        if len(set(self.pretrained)) != len(self.pretrained):
-            raise ValueError("pretrained: a scenario is listed twice (it would be driven twice)")
+        for field in ("pretrained", "supervised_from"):
+            names = getattr(self, field)
+            if len(set(names)) != len(names):
+                raise ValueError(f"{field}: a scenario is listed twice (it would be driven twice)")
+        supervised = [m for m in self.methods if METHOD_TABLE[m].supervised]
+        if supervised and not self.truth_sources:
+            raise ValueError(f"methods: {supervised[0]} is trained on the truth of other drives: name them in "
+                             f"supervised_from (or pretrained)")
         if set(self.name) == {"."}:
             raise ValueError(f"name: {self.name!r} is not a name (it names a directory)")
         return self
@@ -328,19 +343,20 @@ def load_scenario(name_or_path: str | Path, seed: int | None = None, overrides: 
 
 def _load_with_sources(path: Path, seed: int | None, overrides: dict | None) -> Scenario:
     sc = _load(path, seed, overrides)
-    for i, name in enumerate(sc.pretrained):
-        source = resolve_scenario_path(name)
-        try:
-            same = source.resolve() == path.resolve()
-        except OSError:
-            same = False
-        if same:
-            raise ScenarioError(f"{path}: pretrained.{i}: names this scenario itself (it would pretrain on the "
-                                f"drive it is scored on)")
-        try:
-            _load(source)
-        except ScenarioError as exc:
-            raise ScenarioError(f"{path}: pretrained.{i}: {exc}") from None
+    for field in ("pretrained", "supervised_from"):
+        for i, name in enumerate(getattr(sc, field)):
+            source = resolve_scenario_path(name)
+            try:
+                same = source.resolve() == path.resolve()
+            except OSError:
+                same = False
+            if same:
+                raise ScenarioError(f"{path}: {field}.{i}: names this scenario itself (it would train on the "
+                                    f"drive it is scored on)")
+            try:
+                _load(source)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{path}: {field}.{i}: {exc}") from None
     return sc
 
 
