@@ -24,8 +24,9 @@ TABLES = {
         (("forest_seq1", "forest_seq2", "hill_seq1", "hill_seq2"), ("miou_10", "miou_h")),
     "Table II: domain shift between environments, whole run and first 15 s of each (F15)":
         (("forest2_to_hill2", "hill2_to_forest2"), ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15")),
-    "Table III: camera dropout (View Drop)":
-        (("forest2_dropout", "hill2_dropout"), ("miou_10", "miou_h", "lidar_fallback_fraction")),
+    "Table III: camera dropout (View Drop, 20 s and 50 s), whole run and first 15 s (F15)":
+        (("forest2_dropout", "hill2_dropout"), ("miou_10", "miou_h", "miou_10_f15", "miou_h_f15",
+                                                "lidar_fallback_fraction")),
 }
 ENSEMBLE_TABLE = {
     "Ensemble at work: out and back, a biome seen for the first time, fog rolling in (not in the paper)":
@@ -192,16 +193,24 @@ def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, da
         return [f"## {title}", "", "No runs yet.", ""]
     methods = results[ran[0]][0]["scenario"]["methods"]
     seeds = sorted({len(results.get(s, [])) for s in scenarios})
-    head = " | ".join(f"{Path(s).stem} {METRIC_NAMES[m]}" for s in scenarios for m in metrics)
+    columns = [*scenarios, ALL] if len(scenarios) > 1 else list(scenarios)
+    head = " | ".join(f"{Path(s).stem} {METRIC_NAMES[m]}" for s in columns for m in metrics)
     lines = [f"## {title}", "", f"Seeds: {' / '.join(map(str, seeds))}.", "",
-             f"| Method | {head} |", "|---|" + "---|" * (len(scenarios) * len(metrics))]
+             f"| Method | {head} |", "|---|" + "---|" * (len(columns) * len(metrics))]
+
+    def by_seed(method: str, s: str, m: str) -> dict[int, float]:
+        return {r.get("seed", i): r["methods"][method][m] for i, r in enumerate(results.get(s, []))
+                if method in r["methods"] and r["methods"][method].get(m) is not None}
 
     def values(method: str, s: str, m: str) -> list[float]:
-        return [r["methods"][method][m] for r in results.get(s, []) if r["methods"][method].get(m) is not None]
+        if s != ALL:
+            return list(by_seed(method, s, m).values())
+        each = [by_seed(method, x, m) for x in scenarios]  # a seed counts once every scenario has its figure
+        return [float(np.mean([e[k] for e in each])) for k in sorted(set.intersection(*(set(e) for e in each)))]
 
     for method in methods:
         cells = []
-        for s in scenarios:
+        for s in columns:
             for m in metrics:
                 vals = values(method, s, m)
                 data.setdefault(title, {}).setdefault(method, {})[f"{s}.{m}"] = vals
@@ -211,10 +220,12 @@ def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, da
     return lines + ["", ORDERING_LEGEND, ""]
 
 
+ALL = "all"
+"""The column of a table's scenarios taken together: per seed, the mean over every scenario run at that seed."""
 ORDERING_LEGEND = ("Cells: mean ± standard deviation over seeds (population, ddof 0) [95% interval of the mean, "
                    "Student's t from the sample standard deviation]. ▲: ALTER's interval "
                    "lies above this method's (the paper's ordering holds, separated); ▼: below it (reversed, "
-                   "separated); no mark: the intervals overlap.")
+                   "separated); no mark: the intervals overlap. 'all': per seed, the mean over the table's scenarios.")
 
 
 def write_tables(todo: list[tuple[str, int, Path]], out: Path, tables: dict) -> Path:

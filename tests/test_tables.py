@@ -163,3 +163,23 @@ def test_a_profile_that_does_not_fit_leaves_an_existing_sweep_alone(tmp_path, ca
     assert main(["tables", "--out", str(out), "--overwrite", "--profile", "lite0-sim-256"]) == 2
     assert "calibrated at a 256x192" in capsys.readouterr().err
     assert (out / "runs" / "forest_seq1-seed0" / "metrics.json").is_file()
+
+
+def test_the_all_column_averages_each_seed_over_the_scenarios_that_have_it(tmp_path):
+    import json
+
+    from scenarios.tables import write_tables
+
+    def run(name: str, seed: int, value: float):
+        d = tmp_path / "runs" / f"{name}-seed{seed}"
+        d.mkdir(parents=True)
+        (d / "metrics.json").write_text(json.dumps({
+            "scenario": {"methods": ["lidar_only"], "selection": {"profile": None, "cd_new": 0.45, "cd_lidar": 0.75}},
+            "code": "abc", "seed": seed, "methods": {"lidar_only": {"miou_h": value}}}))
+        return name, seed, d
+
+    todo = [run("a", 0, 0.2), run("b", 0, 0.4), run("a", 1, 0.6), run("b", 1, 0.8), run("a", 2, 0.9)]
+    write_tables(todo, tmp_path, {"Two": (("a", "b"), ("miou_h",))})
+    data = json.loads((tmp_path / "tables.json").read_text())["Two"]["lidar_only"]
+    assert data["all.miou_h"] == pytest.approx([0.3, 0.7])  # seed 2 has no run of b: not in the mean
+    assert "| all mIoU-H |" in (tmp_path / "tables.md").read_text()
