@@ -14,6 +14,7 @@ makes them) and measures:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -90,7 +91,9 @@ def shade_mask(world: World, frame, truth, sun_travel: np.ndarray) -> tuple[np.n
 def drive_samples(biome: str, light: str | None, sequence: int, spec: RealismSpec) -> DriveSamples:
     """Drive one (biome, light, sequence) and keep every frame with its truth and shade."""
     seed = route_world_seed(spec.seed, [(biome, sequence)])
-    world = World(WorldSpec(route=drive_route(biome, spec.seconds), seed=seed))
+    route = drive_route(biome, spec.seconds)
+    route = dataclasses.replace(route, segments=(dataclasses.replace(route.segments[0], sequence=sequence),))
+    world = World(WorldSpec(route=route, seed=seed))
     events = () if light is None else (validate_light_spec({"at_s": 0.0, "preset": light}, "--light"),)
     camera = CameraSpec.for_output(spec.width, spec.height, spec.camera)
     drive = Drive(world, DriveSpec(camera_hz=spec.camera_hz, camera=camera, lidar=None, truth=True, seed=spec.seed,

@@ -18,7 +18,7 @@ from sim.world.world import World, WorldSpec
 
 
 def world_for(sc: Scenario) -> World:
-    route = RouteSpec(segments=tuple(Segment(s.biome, s.length_m) for s in sc.route))
+    route = RouteSpec(segments=tuple(Segment(s.biome, s.length_m, s.sequence) for s in sc.route))
     return World(WorldSpec(route=route, seed=sc.world_seed))
 
 

@@ -67,7 +67,7 @@ class Drive:
         self.camera = Camera(self.sim.camera_view(), spec.camera) if spec.camera is not None else None
         box = self._lidar_box() if spec.lidar is not None else None
         self.lidar = Lidar(world, spec.lidar, box) if spec.lidar is not None else None
-        self.light = LightSchedule(world.biomes[0].sky, spec.light)
+        self.light = LightSchedule(world.start_sky, spec.light)
         self.steps_per_odom = max(int(round(1.0 / (spec.odometry.rate_hz * self.sim.dt))), 1)
         self.steps_per_sweep = int(round((spec.lidar.sweep_s if spec.lidar else 0.1) / self.sim.dt))
         self.steps_per_frame = int(round(1.0 / (spec.camera_hz * self.sim.dt)))

@@ -54,7 +54,7 @@ def sky_gradient_weights() -> np.ndarray:
 
 
 def _base_xml(world: World, atv: AtvSpec, width: int, height: int) -> str:
-    sky = world.biomes[0].sky
+    sky = world.start_sky
     sun = sun_direction(sky.sun_azimuth_deg, sky.sun_elevation_deg)
     start, yaw = world.start_pose()
     start = start + [0, 0, atv.ride_height_m + 0.05]

@@ -94,7 +94,7 @@ class Simulator:
 
     def camera_view(self) -> CameraView:
         """What the front camera renders (this simulator's scene and state)."""
-        return CameraView(self.model, self.data, self.camera_id, self.scene_index, self.world.biomes[0].sky)
+        return CameraView(self.model, self.data, self.camera_id, self.scene_index, self.world.start_sky)
 
     def camera_pose(self) -> np.ndarray:
         """T_world_camera (4x4) in the OpenCV convention (x right, y down, z forward)."""

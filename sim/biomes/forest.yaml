@@ -54,3 +54,7 @@ texture:
   patch_contrast: 0.35
   texels_per_m: 10
   colour_overlap: 0.0
+sequences:
+  sun_azimuth_offset_deg: [0.0, 0.0]
+  sun_elevation_offset_deg: [0.0, 0.0]
+  cloud_cover: [0.0, 0.0]

@@ -138,6 +138,28 @@ class TextureSpec(_Strict):
         "grass, crowns from the tall grass, rocks, logs and bark from the trail"))
 
 
+Degrees = Annotated[float, Field(ge=-180, le=180)]
+DegreeRange = Annotated[tuple[Degrees, Degrees], BeforeValidator(_as_tuple)]
+UnitRange = Annotated[tuple[Unit, Unit], BeforeValidator(_as_tuple)]
+
+
+class SequenceSpec(_Strict):
+    """How a recorded sequence of the biome differs from another: each (biome, sequence) draws its own sun
+    (offsets from the sky's, degrees) and cloud cover (0 clear .. 1 overcast) from these (low, high) ranges."""
+
+    sun_azimuth_offset_deg: DegreeRange
+    sun_elevation_offset_deg: DegreeRange
+    cloud_cover: UnitRange
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SequenceSpec:
+        for name in type(self).model_fields:
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{name}: low {lo} is above high {hi}")
+        return self
+
+
 class Biome(_Strict):
     """Everything that makes one environment look and feel different from another."""
 
@@ -151,6 +173,7 @@ class Biome(_Strict):
     logs: ObjectSpec
     sky: SkySpec
     texture: TextureSpec
+    sequences: SequenceSpec
 
 
 class BiomeError(ValueError):

@@ -8,6 +8,7 @@ over ``ramp_s`` seconds; an event that starts while another still ramps starts f
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -18,7 +19,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from sim.inputs import check_fields, check_number, show
-from sim.world.biome import SkySpec
+from sim.world.biome import Biome, SkySpec
 from sim.yaml_file import bundled_or_file, first_problem, read_mapping
 
 LIGHTING_DIR = Path(__file__).resolve().parent.parent / "lighting"
@@ -107,6 +108,31 @@ def _lerp(a: SkySpec, b: SkySpec, w: float) -> SkySpec:
     mixed = {k: tuple(float(x) for x in (1 - w) * np.asarray(da[k], float) + w * np.asarray(db[k], float))
              if isinstance(da[k], tuple) else (1 - w) * da[k] + w * db[k] for k in da}
     return SkySpec.model_construct(**mixed)
+
+
+MIN_SUN_ELEVATION_DEG = 0.5
+"""The lowest sun a sequence draws (degrees): the sky's sun stays above the horizon."""
+
+
+CLOUD_PRESET = "overcast"
+"""The light a cloud cover of 1 gives (a preset laid over the sky); a cover c lies c of the way to it."""
+
+
+def sequence_sky(biome: Biome, sequence: int) -> SkySpec:
+    """The sky one recorded sequence of a biome starts under: its sun moved and its cloud cover drawn from the
+    biome's ``sequences`` ranges by a generator seeded from the biome's name and the sequence, so a (biome,
+    sequence) has its own light in every route that drives it. Zero ranges give the biome's sky itself."""
+    sky, ranges = biome.sky, biome.sequences
+    digest = hashlib.sha256(f"{biome.name}:{sequence}".encode()).hexdigest()
+    rng = np.random.default_rng(int(digest[:8], 16))
+    az = sky.sun_azimuth_deg + rng.uniform(*ranges.sun_azimuth_offset_deg)
+    el = sky.sun_elevation_deg + rng.uniform(*ranges.sun_elevation_offset_deg)
+    cloud = float(rng.uniform(*ranges.cloud_cover))
+    if az == sky.sun_azimuth_deg and el == sky.sun_elevation_deg and cloud == 0.0:
+        return sky
+    moved = sky.model_copy(update={"sun_azimuth_deg": float(az if abs(az) <= 360 else az % 360),
+                                   "sun_elevation_deg": float(np.clip(el, MIN_SUN_ELEVATION_DEG, 90.0))})
+    return _lerp(moved, LightEvent(0.0, 0.0, CLOUD_PRESET).target(moved, moved), cloud) if cloud > 0 else moved
 
 
 class LightSchedule:

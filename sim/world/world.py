@@ -13,8 +13,9 @@ from functools import cached_property
 import numpy as np
 import open3d as o3d
 
-from sim.world.biome import Biome, load_biome
+from sim.world.biome import Biome, SkySpec, load_biome
 from sim.world.classes import Surface
+from sim.world.lighting import sequence_sky
 from sim.world.objects import ObjectPart, build_objects
 from sim.world.route import RouteSpec, Trail
 from sim.world.terrain import Terrain, TerrainSpec, build_terrain
@@ -175,6 +176,11 @@ class World:
         p = o + dirs[edge] * t[edge, None]
         surface[edge] = self.terrain.ground_surface(p[:, 0], p[:, 1])
         return surface
+
+    @cached_property
+    def start_sky(self) -> SkySpec:
+        """The light a drive starts under: the first segment's (biome, sequence) sky (``sequence_sky``)."""
+        return sequence_sky(self.biomes[0], self.spec.route.segments[0].sequence)
 
     def start_pose(self) -> tuple[np.ndarray, float]:
         """Trail point and heading (rad) at route metre 0, where the drive begins."""
