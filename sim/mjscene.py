@@ -190,7 +190,8 @@ def _palette(world: World, material: str, biome: int) -> tuple[list, list]:
     trail = list(b.trail.colors) + [b.trail.rut_color]
     return {"trunk": ([b.trees.trunk_color], trail), "crown": (b.trees.crown_colors, b.grass.tall_colors),
             "bushes": (b.bushes.colors, list(b.grass.short_colors) + list(b.grass.tall_colors)),
-            "rocks": (b.rocks.colors, trail), "logs": (b.logs.colors, trail + [b.grass.dirt_color])}[material]
+            "rocks": (b.rocks.colors, trail), "logs": (b.logs.colors, trail + [b.grass.dirt_color]),
+            "tufts": (list(b.grass.tall_colors) + list(b.grass.short_colors), [])}[material]
 
 
 def _add_objects(spec: mujoco.MjSpec, world: World, parts: list[ObjectPart], tile_names: list[list[str]],

@@ -20,6 +20,8 @@ grass:
   patch_wavelength_m: 18.0
   short_height_m: 0.05
   tall_height_m: 0.45
+  tufts_per_m2: 0.0
+  verge_m: 0.0
 trees:
   density_per_ha: 1.5
   height_m: [3.0, 6.0]
@@ -27,10 +29,12 @@ trees:
   crown_colors: [[0.42, 0.46, 0.30], [0.36, 0.40, 0.26]]
   conifer_fraction: 0.0
   cluster_wavelength_m: 120.0
+  crown_clusters: 1
 bushes:
   density_per_ha: 70.0
   height_m: [0.3, 1.2]
   colors: [[0.46, 0.46, 0.32], [0.55, 0.52, 0.36], [0.40, 0.40, 0.28]]
+  clusters: 1
 rocks:
   density_per_ha: 32.0
   height_m: [0.3, 2.2]

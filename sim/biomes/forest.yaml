@@ -20,6 +20,8 @@ grass:
   patch_wavelength_m: 25.0
   short_height_m: 0.3
   tall_height_m: 0.8
+  tufts_per_m2: 0.0
+  verge_m: 0.0
 trees:
   density_per_ha: 140.0
   height_m: [6.0, 16.0]
@@ -27,10 +29,12 @@ trees:
   crown_colors: [[0.10, 0.25, 0.08], [0.13, 0.30, 0.10], [0.08, 0.20, 0.07], [0.20, 0.36, 0.12]]
   conifer_fraction: 0.55
   cluster_wavelength_m: 40.0
+  crown_clusters: 1
 bushes:
   density_per_ha: 60.0
   height_m: [0.4, 1.8]
   colors: [[0.12, 0.28, 0.09], [0.17, 0.33, 0.11], [0.22, 0.38, 0.13]]
+  clusters: 1
 rocks:
   density_per_ha: 8.0
   height_m: [0.3, 1.5]

@@ -20,6 +20,8 @@ grass:
   patch_wavelength_m: 35.0
   short_height_m: 0.25
   tall_height_m: 0.7
+  tufts_per_m2: 0.0
+  verge_m: 0.0
 trees:
   density_per_ha: 6.0
   height_m: [5.0, 11.0]
@@ -27,10 +29,12 @@ trees:
   crown_colors: [[0.30, 0.36, 0.15], [0.40, 0.42, 0.20], [0.26, 0.32, 0.14]]
   conifer_fraction: 0.15
   cluster_wavelength_m: 80.0
+  crown_clusters: 1
 bushes:
   density_per_ha: 25.0
   height_m: [0.4, 1.6]
   colors: [[0.42, 0.42, 0.22], [0.50, 0.47, 0.25], [0.36, 0.38, 0.19]]
+  clusters: 1
 rocks:
   density_per_ha: 14.0
   height_m: [0.3, 1.6]

@@ -20,6 +20,8 @@ grass:
   patch_wavelength_m: 22.0
   short_height_m: 0.06
   tall_height_m: 0.35
+  tufts_per_m2: 0.0
+  verge_m: 0.0
 trees:
   density_per_ha: 90.0
   height_m: [5.0, 14.0]
@@ -27,10 +29,12 @@ trees:
   crown_colors: [[0.08, 0.16, 0.11], [0.52, 0.57, 0.58], [0.11, 0.20, 0.14], [0.70, 0.74, 0.76]]
   conifer_fraction: 0.92
   cluster_wavelength_m: 45.0
+  crown_clusters: 1
 bushes:
   density_per_ha: 20.0
   height_m: [0.3, 1.2]
   colors: [[0.76, 0.78, 0.82], [0.30, 0.30, 0.27]]
+  clusters: 1
 rocks:
   density_per_ha: 6.0
   height_m: [0.3, 1.3]

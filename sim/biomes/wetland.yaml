@@ -21,6 +21,8 @@ grass:
   patch_wavelength_m: 14.0
   short_height_m: 0.3
   tall_height_m: 0.95
+  tufts_per_m2: 0.0
+  verge_m: 0.0
 trees:
   density_per_ha: 60.0
   height_m: [4.0, 9.0]
@@ -28,10 +30,12 @@ trees:
   crown_colors: [[0.56, 0.64, 0.54], [0.64, 0.70, 0.60], [0.50, 0.58, 0.48]]
   conifer_fraction: 0.0
   cluster_wavelength_m: 50.0
+  crown_clusters: 1
 bushes:
   density_per_ha: 90.0
   height_m: [0.6, 1.9]
   colors: [[0.12, 0.26, 0.12], [0.18, 0.32, 0.16], [0.10, 0.20, 0.10]]
+  clusters: 1
 rocks:
   density_per_ha: 1.0
   height_m: [0.3, 0.8]

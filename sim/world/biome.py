@@ -12,7 +12,7 @@ from typing import Annotated
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from sim.world.limits import MAX_DENSITY_PER_HA
+from sim.world.limits import MAX_DENSITY_PER_HA, MAX_TUFTS_PER_M2, MAX_VERGE_M
 from sim.yaml_file import read_model_cached
 
 BIOME_DIR = Path(__file__).resolve().parent.parent / "biomes"
@@ -79,6 +79,9 @@ class GrassSpec(_Strict):
     patch_wavelength_m: Wavelength
     short_height_m: float = Field(gt=0, lt=1)
     tall_height_m: float = Field(gt=0, lt=1)
+    tufts_per_m2: float = Field(ge=0, le=MAX_TUFTS_PER_M2, description=(
+        "3-D grass tufts per square metre of the trail's verge (twice as many in tall grass); 0: flat grass"))
+    verge_m: float = Field(ge=0, le=MAX_VERGE_M, description="how far beyond the trail's edge tufts grow (m)")
 
     @model_validator(mode="after")
     def _short_below_tall(self) -> GrassSpec:
@@ -96,6 +99,8 @@ class TreeSpec(_Strict):
     crown_colors: Palette
     conifer_fraction: float = Field(ge=0, le=1)
     cluster_wavelength_m: Wavelength
+    crown_clusters: int = Field(ge=1, le=8, description=(
+        "foliage clusters of a round crown and tiers of a conifer; 1: one sphere or cone"))
 
 
 class ObjectSpec(_Strict):
@@ -104,6 +109,12 @@ class ObjectSpec(_Strict):
     density_per_ha: Density
     height_m: Sizes
     colors: Palette
+
+
+class BushSpec(ObjectSpec):
+    """Bushes: a scattered kind whose each one is ``clusters`` overlapping foliage blobs."""
+
+    clusters: int = Field(ge=1, le=8, description="foliage blobs per bush; 1: one ellipsoid")
 
 
 class SkySpec(_Strict):
@@ -168,7 +179,7 @@ class Biome(_Strict):
     trail: TrailSpec
     grass: GrassSpec
     trees: TreeSpec
-    bushes: ObjectSpec
+    bushes: BushSpec
     rocks: ObjectSpec
     logs: ObjectSpec
     sky: SkySpec

@@ -20,13 +20,19 @@ MAX_BIOMES = 16
 MAX_MATERIALS = 999
 """MuJoCo's renderer's limit on materials with a skybox (a world a camera draws): one per terrain tile plus
 MATERIALS_PER_BIOME."""
-MATERIALS_PER_BIOME = 5
-"""Object materials per biome: trunk, crown, bushes, rocks, logs."""
+MATERIALS_PER_BIOME = 6
+"""Object materials per biome: trunk, crown, bushes, rocks, logs, grass tufts."""
 MAX_GRID_CELLS = 12_000_000
 """Most heightmap vertices (the trail's bounding box plus the corridor at 1 m): ~150 bytes each."""
 MAX_OBJECTS = 50_000
 """Most trees, bushes, rocks and logs a world may expect over its built tiles (~30 kB each)."""
 OBJECT_KINDS = ("trees", "bushes", "rocks", "logs")
+MAX_TUFTS_PER_M2 = 8.0
+"""Densest grass tufts a biome may ask for on the trail's verge (per square metre)."""
+MAX_VERGE_M = 10.0
+"""Widest verge (metres beyond the trail's edge) a biome may grow tufts on."""
+MAX_TUFTS = 60_000
+"""Most grass tufts a world may expect along its trail (~5 kB each, triangles, render mesh and BVH)."""
 
 
 class WorldSizeError(ValueError):
@@ -70,6 +76,16 @@ def check_renderable(n_tiles: int, n_biomes: int, length_m: float, what: str = "
     if materials > MAX_MATERIALS:
         raise WorldSizeError(f"{what}: {length_m:.0f} m of trail needs {n_tiles} terrain tiles ({materials} "
                              f"materials), more than MuJoCo's renderer takes ({MAX_MATERIALS}); shorten the route")
+
+
+def check_tufts(trail_m: float, biomes: list, what: str = "route") -> None:
+    """Raise WorldSizeError when the densest biome's tufts along both verges of the trail (twice as dense in tall
+    grass: an upper bound) would exceed MAX_TUFTS."""
+    n = max(2 * b.grass.tufts_per_m2 * 2 * b.grass.verge_m for b in biomes) * trail_m
+    if n > MAX_TUFTS:
+        raise WorldSizeError(f"{what}: its biomes' grass tufts_per_m2 and verge_m ask for up to ~{n:,.0f} tufts along "
+                             f"{trail_m:.0f} m of trail, more than the limit of {MAX_TUFTS:,}; shorten the route or "
+                             f"lower tufts_per_m2")
 
 
 def check_objects(area_m2: float, biomes: list, what: str = "route") -> None:

@@ -75,3 +75,23 @@ def instances(
     world = np.stack([x, y, local[..., 2]], -1) + pos[:, None, :]
     faces = (f[None] + (np.arange(len(pos)) * len(v))[:, None, None]).reshape(-1, 3)
     return world, faces
+
+
+def tuft(sides: int = 6) -> Mesh:
+    """A closed grass tuft of unit height: a narrow base flaring to a ragged crown of blade tips (alternately
+    full and 0.7 high) around a dip, so it reads as blades rather than a cup."""
+    a = np.linspace(0, 2 * np.pi, sides, endpoint=False)
+    ring = np.stack([np.cos(a), np.sin(a)], 1)
+    tips = np.where(np.arange(sides) % 2 == 0, 1.0, 0.7)
+    bottom = np.column_stack([ring * 0.3, np.zeros(sides)])
+    top = np.column_stack([ring, tips])
+    verts = np.vstack([bottom, top, [[0, 0, 0], [0, 0, 0.55]]])
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    side = np.concatenate([np.stack([i, j, sides + j], 1), np.stack([i, sides + j, sides + i], 1)])
+    cb, ct = 2 * sides, 2 * sides + 1
+    caps = np.concatenate([np.stack([np.full(sides, cb), j, i], 1),
+                           np.stack([np.full(sides, ct), sides + i, sides + j], 1)])
+    uv = np.column_stack([np.concatenate([i / sides, i / sides, [0.5, 0.5]]),
+                          np.concatenate([np.zeros(sides), tips, [0.0, 0.55]])])
+    return verts, np.concatenate([side, caps]).astype(np.int64), uv

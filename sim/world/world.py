@@ -123,6 +123,11 @@ def assemble_triangles(terrain: Terrain, parts: list[ObjectPart], biomes: list[B
     verts, faces = np.concatenate(all_v), np.concatenate(all_f)
     normals = _face_normals(verts, faces)
     slope = np.degrees(np.arccos(np.clip(np.abs(normals[:, 2]), 0, 1))).astype(np.float32)
+    start = n_terrain
+    for p in parts:  # ground cover standing up (tufts) is judged by the ground's slope under it
+        if p.ground_slope_deg is not None:
+            slope[start:start + len(p.faces)] = np.repeat(p.ground_slope_deg, p.faces_per_instance)
+        start += len(p.faces)
     pad = np.zeros(len(faces) - n_terrain, np.float32)
     return Triangles(verts, faces, np.concatenate(all_c), np.concatenate(heights), slope, normals,
                      np.concatenate([short, pad]), np.concatenate([tall, pad]), n_terrain,

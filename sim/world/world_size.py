@@ -8,7 +8,14 @@ import hashlib
 
 import numpy as np
 
-from sim.world.limits import check_biome_count, check_grid, check_objects, check_renderable, check_route_length
+from sim.world.limits import (
+    check_biome_count,
+    check_grid,
+    check_objects,
+    check_renderable,
+    check_route_length,
+    check_tufts,
+)
 from sim.world.route import RouteSpec, Trail, build_trail
 from sim.world.terrain_spec import TerrainSpec
 from sim.world.tiles import TileGrid, tile_grid
@@ -44,5 +51,7 @@ def check_world_size(route: RouteSpec, terrain: TerrainSpec, seed: int, biomes: 
     if rendered:
         check_renderable(len(grid.tiles), len(biomes), length, what)
     tile_m = terrain.cell_m * terrain.tile_cells
-    check_objects(len(grid.tiles) * tile_m**2, [biomes[s.biome] for s in route.segments], what)
+    on_route = [biomes[s.biome] for s in route.segments]
+    check_objects(len(grid.tiles) * tile_m**2, on_route, what)
+    check_tufts(length, on_route, what)
     return trail, grid
