@@ -62,3 +62,8 @@ sequences:
   sun_azimuth_offset_deg: [0.0, 0.0]
   sun_elevation_offset_deg: [0.0, 0.0]
   cloud_cover: [0.0, 0.0]
+  grass_dryness: [0.0, 0.0]
+  foliage_dryness: [0.0, 0.0]
+  wetness: [0.0, 0.0]
+  dry_grass_color: [0.55, 0.47, 0.26]
+  dry_foliage_color: [0.46, 0.32, 0.13]

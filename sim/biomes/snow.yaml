@@ -62,3 +62,8 @@ sequences:
   sun_azimuth_offset_deg: [0.0, 0.0]
   sun_elevation_offset_deg: [0.0, 0.0]
   cloud_cover: [0.0, 0.0]
+  grass_dryness: [0.0, 0.0]
+  foliage_dryness: [0.0, 0.0]
+  wetness: [0.0, 0.0]
+  dry_grass_color: [0.60, 0.56, 0.44]
+  dry_foliage_color: [0.40, 0.33, 0.20]

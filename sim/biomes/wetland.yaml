@@ -63,3 +63,8 @@ sequences:
   sun_azimuth_offset_deg: [0.0, 0.0]
   sun_elevation_offset_deg: [0.0, 0.0]
   cloud_cover: [0.0, 0.0]
+  grass_dryness: [0.0, 0.0]
+  foliage_dryness: [0.0, 0.0]
+  wetness: [0.0, 0.0]
+  dry_grass_color: [0.58, 0.52, 0.30]
+  dry_foliage_color: [0.45, 0.36, 0.17]

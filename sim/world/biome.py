@@ -156,15 +156,23 @@ UnitRange = Annotated[tuple[Unit, Unit], BeforeValidator(_as_tuple)]
 
 class SequenceSpec(_Strict):
     """How a recorded sequence of the biome differs from another: each (biome, sequence) draws its own sun
-    (offsets from the sky's, degrees) and cloud cover (0 clear .. 1 overcast) from these (low, high) ranges."""
+    (offsets from the sky's, degrees), cloud cover (0 clear .. 1 overcast), season and wetness from these
+    (low, high) ranges."""
 
     sun_azimuth_offset_deg: DegreeRange
     sun_elevation_offset_deg: DegreeRange
     cloud_cover: UnitRange
+    grass_dryness: UnitRange = Field(description="0 the grass palettes as written .. 1 all dry_grass_color")
+    foliage_dryness: UnitRange = Field(description="0 crowns and bushes as written .. 1 all dry_foliage_color")
+    wetness: UnitRange = Field(description="0 dry soil .. 1 soaked: trail, ruts and dirt darkened by WET_DARKENING")
+    dry_grass_color: RGB
+    dry_foliage_color: RGB
 
     @model_validator(mode="after")
     def _ordered(self) -> SequenceSpec:
         for name in type(self).model_fields:
+            if name.endswith("_color"):
+                continue
             lo, hi = getattr(self, name)
             if lo > hi:
                 raise ValueError(f"{name}: low {lo} is above high {hi}")

@@ -18,7 +18,8 @@ from sim.world.limits import WorldSizeError, check_route_length
 @dataclass(frozen=True)
 class Segment:
     """One stretch of the route: a biome (bundled name or YAML path) for ``length_m`` metres of trail, as
-    recorded sequence ``sequence`` of it (which sets the light a drive starting there has)."""
+    recorded sequence ``sequence`` of it (which sets its season and wetness, and the light a drive starting
+    there has)."""
 
     biome: str
     length_m: float

@@ -18,6 +18,7 @@ from sim.world.classes import Surface
 from sim.world.lighting import sequence_sky
 from sim.world.objects import ObjectPart, build_objects
 from sim.world.route import RouteSpec, Trail
+from sim.world.season import sequence_biome
 from sim.world.terrain import Terrain, TerrainSpec, build_terrain
 from sim.world.world_size import check_world_size, world_seeds
 
@@ -145,7 +146,10 @@ class World:
         # before any building (a camera's renderer has its own limit: checked where a scene is drawn)
         self.trail: Trail
         self.trail, grid = check_world_size(spec.route, spec.terrain, spec.seed, by_name, rendered=False)
-        self.biomes: list[Biome] = [by_name[n] for n in self.trail.biome_names]
+        sequence = {}
+        for seg in spec.route.segments:  # a biome wears the season of the first sequence the route drives of it
+            sequence.setdefault(seg.biome, seg.sequence)
+        self.biomes: list[Biome] = [sequence_biome(by_name[n], sequence[n]) for n in self.trail.biome_names]
         self.terrain: Terrain = build_terrain(self.trail, self.biomes, np.random.default_rng(seeds[1]),
                                               spec.terrain, grid)
         self.parts: list[ObjectPart] = build_objects(np.random.default_rng(seeds[2]), self.terrain, self.biomes)
