@@ -26,6 +26,7 @@ def _distinct_names(biomes: list[str]) -> None:
 
 def _preview(args: argparse.Namespace) -> int:
     _distinct_names(args.biome)
+    _camera_flag(args.camera)
     for b in args.biome:
         _drive_world(b, args.seconds, args.seed, f"--biome {b} for --seconds {args.seconds:g}")
     check_output_dir(Path(args.out), args.overwrite)
@@ -34,7 +35,7 @@ def _preview(args: argparse.Namespace) -> int:
     def write(tmp: Path) -> None:
         for biome in args.biome:
             print(f"preview: building and driving '{biome}' for {args.seconds:g} s ...", flush=True)
-            out = run_preview(biome, args.seconds, tmp, seed=args.seed)
+            out = run_preview(biome, args.seconds, tmp, seed=args.seed, camera=args.camera)
             print(f"preview: made {Path(args.out) / out.name}", flush=True)
 
     write_atomically(Path(args.out), write)
@@ -117,12 +118,7 @@ def _realism(args: argparse.Namespace) -> int:
     if args.width % 32 or (args.height // 2) % 32 or args.height % 2:
         raise ValueError(f"--width {args.width} --height {args.height}: the width and the top half's height must be "
                          f"multiples of 32 (as the model takes them)")
-    from sim.sensors.camera_profile import load_profile as load_camera_profile
-
-    try:
-        load_camera_profile(args.camera)
-    except ValueError as exc:
-        raise ValueError(f"--camera: {exc}") from None
+    _camera_flag(args.camera)
     lights = tuple(dict.fromkeys(args.light)) if args.light else (None,)
     for light in lights:
         if light is not None:
@@ -296,6 +292,7 @@ def _record(args: argparse.Namespace) -> int:
     route = _drive_world(args.biome, args.seconds, args.seed,
                          f"--seconds {args.seconds:g} at --speed {args.speed:g} m/s", speed_mps=args.speed)
     light = _light_flag(args.light)
+    _camera_flag(args.camera)
     for flag, path in (("--out", args.out), ("--bag", args.bag)):
         if path is not None:
             check_output_dir(Path(path), args.overwrite, flag)
@@ -309,12 +306,12 @@ def _record(args: argparse.Namespace) -> int:
     from sim.world.world import World, WorldSpec
 
     world = World(WorldSpec(route=route, seed=args.seed))
-    camera = CameraSpec.for_output(args.width, args.height)
+    camera = CameraSpec.for_output(args.width, args.height, args.camera)
     spec = DriveSpec(camera_hz=args.hz, camera=camera, driver=DriverSpec(target_speed_mps=args.speed),
                      truth=not args.no_truth and (args.out is not None or args.rerun is not None), seed=args.seed,
                      light=light)
     source = {"simulator": "alter-sim", "biome": args.biome, "width": args.width, "height": args.height,
-              "camera_hz": args.hz, "speed_mps": args.speed, "light": args.light}
+              "camera_hz": args.hz, "speed_mps": args.speed, "light": args.light, "camera": args.camera}
     try:
         rerun = _open_rerun(rerun_path, f"record-{Path(args.biome).stem}-seed{args.seed}")
         with tqdm(total=round(args.seconds, 1), unit="sim s", desc=f"record {args.biome}", disable=args.quiet) as bar:
@@ -345,6 +342,16 @@ def _recorded(path: Path) -> str:
     from alter.ros_bag import bag_topics
 
     return ", ".join(f"{topic} {count}" for topic, count in bag_topics(path).items()) + " (ROS 2 bag, MCAP)"
+
+
+def _camera_flag(profile: str) -> None:
+    """``--camera``: refused unless it names a camera profile that loads."""
+    from sim.sensors.camera_profile import load_profile
+
+    try:
+        load_profile(profile)
+    except ValueError as exc:
+        raise ValueError(f"--camera: {exc}") from None
 
 
 def _light_flag(preset: str | None) -> tuple:

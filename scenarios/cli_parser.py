@@ -7,6 +7,7 @@ import argparse
 import math
 from typing import NoReturn
 
+from sim.sensors.camera_profile import DEFAULT_PROFILE
 from sim.world.biome import bundled_biomes
 
 BIOMES = ", ".join(bundled_biomes())
@@ -76,6 +77,7 @@ def _add_preview(sub) -> None:
                    help="simulated seconds to drive (at most 600; the world must fit its limits)")
     _outputs(p, "out/preview", "output directory")
     p.add_argument("--seed", type=SEED, default=0)
+    _camera(p)
     p.set_defaults(handler="preview")
 
 
@@ -177,6 +179,7 @@ def _add_record(sub) -> None:
     rec.add_argument("--no-truth", action="store_true", help="leave out the per-pixel truth")
     rec.add_argument("--light", default=None,
                      help="drive under a light preset (dusk, golden_hour, overcast, fog) or a preset YAML path")
+    _camera(rec)
     rec.add_argument("--quiet", action="store_true", help="no progress bar")
     rec.set_defaults(handler="record")
 
@@ -196,6 +199,11 @@ def _add_distances(sub) -> None:
     dist.set_defaults(handler="distances")
 
 
+def _camera(parser) -> None:
+    parser.add_argument("--camera", default=DEFAULT_PROFILE, help="camera profile: a bundled name (sim/cameras: "
+                                                                  "ideal, atv) or a YAML path")
+
+
 def _add_realism(sub) -> None:
     r = sub.add_parser("realism", help="how hard the world is for a camera: the colour-only ceiling, shade, "
                                        "sequence distances and render time per biome and light")
@@ -207,8 +215,7 @@ def _add_realism(sub) -> None:
     r.add_argument("--seconds", type=_number(float, 2, 120), default=12.0,
                    help="simulated seconds each sequence is driven (2-120)")
     r.add_argument("--hz", type=_number(float, 0.5, 10), default=2.0, help="camera frames per simulated second")
-    r.add_argument("--camera", default="ideal", help="camera profile: a bundled name (sim/cameras: ideal, atv) or "
-                                                     "a YAML path")
+    _camera(r)
     r.add_argument("--width", type=PIXELS, default=512, help="image width (a multiple of 32)")
     r.add_argument("--height", type=PIXELS, default=384, help="image height (its top half a multiple of 32)")
     _outputs(r, "out/realism", "output directory (realism.json, realism.md, samples_<biome>.jpg)")

@@ -6,6 +6,7 @@ from above coloured by ring, its range image, and the vehicle's path over the te
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import matplotlib
@@ -16,7 +17,9 @@ import numpy as np  # noqa: E402
 
 from scenarios.palette import TRAV_RGB  # noqa: E402
 from sim.drive import Drive, DriveSpec  # noqa: E402
+from sim.sensors.camera_profile import DEFAULT_PROFILE  # noqa: E402
 from sim.sensors.measurements import FrameWithTruth, LidarScan  # noqa: E402
+from sim.world.classes import GROUND_SURFACES  # noqa: E402
 from sim.world.route import drive_route  # noqa: E402
 from sim.world.world import World, WorldSpec  # noqa: E402
 
@@ -32,9 +35,13 @@ def overlay(image: np.ndarray, classes: np.ndarray, alpha: float = 0.5) -> np.nd
     return out.astype(np.uint8)
 
 
-def record(world: World, seconds: float, n_frames: int, seed: int) -> tuple[list, LidarScan, np.ndarray]:
-    """Drive and keep ``n_frames`` evenly spaced frames, the last sweep and the path (N,2)."""
-    drive = Drive(world, DriveSpec(camera_hz=max(n_frames / max(seconds, 1e-3), 0.2), seed=seed))
+def record(world: World, seconds: float, n_frames: int, seed: int,
+           camera: str = DEFAULT_PROFILE) -> tuple[list, LidarScan, np.ndarray]:
+    """Drive and keep ``n_frames`` evenly spaced frames (through camera profile ``camera``), the last sweep and
+    the path (N,2)."""
+    spec = DriveSpec(camera_hz=max(n_frames / max(seconds, 1e-3), 0.2), seed=seed)
+    spec = dataclasses.replace(spec, camera=dataclasses.replace(spec.camera, profile=camera))
+    drive = Drive(world, spec)
     frames, path, scan = [], [], None
     try:
         for m in drive.run(seconds):
@@ -98,7 +105,7 @@ def _path_map(ax, world: World, path: np.ndarray) -> None:
     cls = t.cell_class[max(r0, 0):r1, max(c0, 0):c1]
     colours = np.array([[120, 85, 50], [90, 150, 60], [50, 100, 40]], np.uint8)
     ax.imshow(colours[cls], origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]))
-    for part in world.parts:
+    for part in (p for p in world.parts if p.surface not in GROUND_SURFACES):  # tufts are ground cover
         base = part.vertices[:, 0, :2]
         inside = np.all((base > lo) & (base < hi), axis=1)
         ax.scatter(base[inside, 0], base[inside, 1], s=2, c="k", linewidths=0)
@@ -109,10 +116,11 @@ def _path_map(ax, world: World, path: np.ndarray) -> None:
                  fontsize=9)
 
 
-def run_preview(biome: str, seconds: float, out_dir: Path, seed: int = 0, frames: int = 4) -> Path:
+def run_preview(biome: str, seconds: float, out_dir: Path, seed: int = 0, frames: int = 4,
+                camera: str = DEFAULT_PROFILE) -> Path:
     """Build a one-biome world, drive it and write ``preview_<biome>.png``; returns its path."""
     world = World(WorldSpec(route=drive_route(biome, seconds), seed=seed))
-    picked, scan, path = record(world, seconds, frames, seed)
+    picked, scan, path = record(world, seconds, frames, seed, camera)
     name = Path(biome).stem
     out = out_dir / f"preview_{name}.png"
     contact_sheet(world, picked, scan, path, f"biome '{name}', seed {seed}: {seconds:.0f} s of driving", out)

@@ -15,10 +15,11 @@ from sim.world.world import World, WorldSpec
 
 
 def _look(biome: str) -> np.ndarray:
-    """Mean colour of the ground half and of the upper half of one 96x72 frame at the start of the trail."""
+    """Mean colour of the ground half and of the upper half of one 96x72 frame at the start of the trail, through
+    the bare framebuffer (a camera's white balance pulls every scene towards grey)."""
     world = World(WorldSpec(route=RouteSpec(segments=(Segment(biome, 80.0),)), terrain=TerrainSpec(corridor_m=60.0),
                             texture_px=64, seed=1))
-    drive = Drive(world, DriveSpec(camera=CameraSpec.for_output(96, 72), lidar=None, truth=False))
+    drive = Drive(world, DriveSpec(camera=CameraSpec.for_output(96, 72, "ideal"), lidar=None, truth=False))
     try:
         image = drive.observe_now()[1].frame.image.astype(np.float32)
     finally:

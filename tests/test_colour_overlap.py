@@ -34,7 +34,7 @@ def test_an_overlap_share_of_patches_wears_the_lookalike_colours():
 
 
 def test_the_overlap_is_a_checked_biome_field(tmp_path):
-    assert load_biome("forest").texture.colour_overlap == 0.0
+    assert 0.0 < load_biome("forest").texture.colour_overlap <= 1.0
     raw = yaml.safe_load(resolve_biome_path("forest").read_text())
     raw["texture"]["colour_overlap"] = 1.5
     path = tmp_path / "bad.yaml"

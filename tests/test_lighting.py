@@ -15,7 +15,8 @@ from sim.world.biome import load_biome
 from sim.world.lighting import LightEvent, LightSchedule, bundled_presets, load_preset, validate_light_spec
 
 FOREST_SKY = load_biome("forest").sky
-SMALL_CAMERA = CameraSpec.for_output(128, 96)
+SMALL_CAMERA = CameraSpec.for_output(128, 96, "ideal")
+"""The bare framebuffer: what the light does, without a camera's exposure making up for it."""
 
 
 def test_schedule_ramps_from_the_light_of_its_start():
@@ -118,6 +119,6 @@ def test_sky_gradient_weights_reproduce_mujocos_gradient(small_world):
     w = sky_gradient_weights()
     start = model.tex_adr[tex]
     compiled = model.tex_data[start:start + w.size * 3].reshape(-1, 3).astype(np.float32)
-    sky = small_world.biomes[0].sky
+    sky = small_world.start_sky
     ours = (w * np.array(sky.zenith) + (1 - w) * np.array(sky.horizon)) * 255
     assert np.abs(ours - compiled).max() <= 1.5

@@ -95,14 +95,14 @@ def test_record_command_writes_a_log(tmp_path, capsys):
 
 
 def test_record_under_a_light_preset(tmp_path, capsys):
-    """``--light dusk`` records the same drive darker, and says so in the log's source; a bad preset is refused
-    before anything is written."""
+    """``--light dusk`` records the same drive darker (through the bare framebuffer: a camera's exposure would
+    make up for it), and says so in the log's source; a bad preset is refused before anything is written."""
     means = {}
     for light in (None, "dusk"):
         out = tmp_path / str(light)
         flags = [] if light is None else ["--light", light]
         assert main(["record", "--biome", "hill", "--seconds", "1", "--out", str(out), "--width", "64", "--height",
-                     "48", "--no-truth", "--quiet", *flags]) == 0
+                     "48", "--no-truth", "--quiet", "--camera", "ideal", *flags]) == 0
         log = SensorLog(out)
         assert log.meta["source"]["light"] == light
         means[light] = np.mean([log.image(i).image.mean() for i in range(len(log.camera["t"]))])
@@ -110,6 +110,9 @@ def test_record_under_a_light_preset(tmp_path, capsys):
     assert main(["record", "--biome", "hill", "--seconds", "1", "--out", str(tmp_path / "x"), "--light", "noon",
                  "--quiet"]) == 2
     assert "--light 'noon': neither a bundled preset" in capsys.readouterr().err
+    assert main(["record", "--biome", "hill", "--seconds", "1", "--out", str(tmp_path / "x"), "--camera", "nope",
+                 "--quiet"]) == 2
+    assert "--camera: " in capsys.readouterr().err and not (tmp_path / "x").exists()
     assert not (tmp_path / "x").exists()
 
 

@@ -224,9 +224,12 @@ def test_a_bag_with_wall_clock_stamps_utm_positions_and_end_stamped_clouds_repla
     bag = BagLog(tmp_path / "field.bag", BagTopics(*FOREIGN[1::2]))
     assert bag.cloud_stamp == "end" and np.linalg.norm(bag.origin) > 5e6
     (native_dir, native), field = native, _replayed(bag, tmp_path / "field")
-    assert field["dropped"]["lidar"] == 2 and len(field["labels"]) == len(native["labels"]) >= 6
+    # a cloud stamped at its last firing that returned ends a little before the sweep: the last image's label,
+    # due exactly at the last sweep's end in the native log, may not be due yet in the field bag's
+    assert field["dropped"]["lidar"] == 2 and len(native["labels"]) - 1 <= len(field["labels"]) <= len(
+        native["labels"]) and len(field["labels"]) >= 6
     agree = []
-    for i in range(len(native["labels"])):
+    for i in range(len(field["labels"])):
         x, y = (np.load(d / "labels" / f"{i:06d}.npz")["cost"] for d in (tmp_path / "field", native_dir))
         agree.append(np.mean((np.isfinite(x) == np.isfinite(y)) & ~(np.abs(np.nan_to_num(x - y)) > 1.0)))
     assert np.mean(agree) > 0.99, agree

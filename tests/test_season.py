@@ -22,8 +22,8 @@ def _seasonal(tmp_path, **ranges) -> str:
     return str(path)
 
 
-def test_zero_ranges_leave_the_biome_as_written():
-    forest = load_biome("forest")
+def test_zero_ranges_leave_the_biome_as_written(tmp_path):
+    forest = load_biome(_seasonal(tmp_path, grass_dryness=[0, 0], foliage_dryness=[0, 0], wetness=[0, 0]))
     assert sequence_biome(forest, 1) is forest and sequence_biome(forest, 2) is forest
 
 

@@ -17,7 +17,9 @@ VARIED = FOREST.model_copy(update={"sequences": FOREST.sequences.model_copy(upda
 
 
 def test_zero_ranges_keep_the_biomes_sky():
-    assert sequence_sky(FOREST, 1) is FOREST.sky and sequence_sky(FOREST, 7) is FOREST.sky
+    still = FOREST.model_copy(update={"sequences": FOREST.sequences.model_copy(update={
+        "sun_azimuth_offset_deg": (0.0, 0.0), "sun_elevation_offset_deg": (0.0, 0.0), "cloud_cover": (0.0, 0.0)})})
+    assert sequence_sky(still, 1) is still.sky and sequence_sky(still, 7) is still.sky
 
 
 def test_a_sequence_draws_its_own_light_within_the_ranges_the_same_every_time():

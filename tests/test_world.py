@@ -7,6 +7,7 @@ import pytest
 
 from sim.world.biome import BiomeError, load_biome
 from sim.world.classes import Surface
+from sim.world.objects import TUFT_GAP_M
 from sim.world.route import RouteSpec, Segment, build_trail
 from sim.world.world import World, WorldSpec
 
@@ -52,7 +53,12 @@ def test_trail_is_graded_and_objects_keep_off_it(small_world):
     for part in small_world.parts:
         base = part.vertices[:, :, :2].mean(1)
         d = t.sample(t.trail_dist, base[:, 0], base[:, 1])
-        assert d.min() > 2.0, part.material
+        if part.material == "tufts":  # ground cover grows up to the trail's edge, never on it
+            root = part.vertices[:, -2, :2]  # the template's base centre
+            gap = t.sample(t.trail_dist, *root.T) - t.sample(t.trail_half, *root.T)
+            assert gap.min() > TUFT_GAP_M
+        elif part.material != "crown":  # crowns may overhang the trail; their trunks stand off it
+            assert d.min() > 2.0, part.material
     assert trail.xy.shape[0] > 100
 
 

@@ -20,8 +20,8 @@ grass:
   patch_wavelength_m: 18.0
   short_height_m: 0.05
   tall_height_m: 0.45
-  tufts_per_m2: 0.0
-  verge_m: 0.0
+  tufts_per_m2: 2.5
+  verge_m: 3.0
 trees:
   density_per_ha: 1.5
   height_m: [3.0, 6.0]
@@ -29,12 +29,12 @@ trees:
   crown_colors: [[0.42, 0.46, 0.30], [0.36, 0.40, 0.26]]
   conifer_fraction: 0.0
   cluster_wavelength_m: 120.0
-  crown_clusters: 1
+  crown_clusters: 5
 bushes:
   density_per_ha: 70.0
   height_m: [0.3, 1.2]
   colors: [[0.46, 0.46, 0.32], [0.55, 0.52, 0.36], [0.40, 0.40, 0.28]]
-  clusters: 1
+  clusters: 3
 rocks:
   density_per_ha: 32.0
   height_m: [0.3, 2.2]
@@ -57,13 +57,13 @@ texture:
   grain_contrast: 0.35
   patch_contrast: 0.30
   texels_per_m: 10
-  colour_overlap: 0.0
+  colour_overlap: 0.75
 sequences:
-  sun_azimuth_offset_deg: [0.0, 0.0]
-  sun_elevation_offset_deg: [0.0, 0.0]
-  cloud_cover: [0.0, 0.0]
-  grass_dryness: [0.0, 0.0]
-  foliage_dryness: [0.0, 0.0]
-  wetness: [0.0, 0.0]
-  dry_grass_color: [0.70, 0.58, 0.38]
+  sun_azimuth_offset_deg: [-70.0, 70.0]
+  sun_elevation_offset_deg: [-25.0, 15.0]
+  cloud_cover: [0.0, 0.7]
+  grass_dryness: [0.0, 0.6]
+  foliage_dryness: [0.0, 0.5]
+  wetness: [0.0, 0.4]
+  dry_grass_color: [0.80, 0.50, 0.34]
   dry_foliage_color: [0.52, 0.43, 0.27]

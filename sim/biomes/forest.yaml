@@ -20,8 +20,8 @@ grass:
   patch_wavelength_m: 25.0
   short_height_m: 0.3
   tall_height_m: 0.8
-  tufts_per_m2: 0.0
-  verge_m: 0.0
+  tufts_per_m2: 2.5
+  verge_m: 3.0
 trees:
   density_per_ha: 140.0
   height_m: [6.0, 16.0]
@@ -29,12 +29,12 @@ trees:
   crown_colors: [[0.10, 0.25, 0.08], [0.13, 0.30, 0.10], [0.08, 0.20, 0.07], [0.20, 0.36, 0.12]]
   conifer_fraction: 0.55
   cluster_wavelength_m: 40.0
-  crown_clusters: 1
+  crown_clusters: 5
 bushes:
   density_per_ha: 60.0
   height_m: [0.4, 1.8]
   colors: [[0.12, 0.28, 0.09], [0.17, 0.33, 0.11], [0.22, 0.38, 0.13]]
-  clusters: 1
+  clusters: 3
 rocks:
   density_per_ha: 8.0
   height_m: [0.3, 1.5]
@@ -57,13 +57,13 @@ texture:
   grain_contrast: 0.55
   patch_contrast: 0.35
   texels_per_m: 10
-  colour_overlap: 0.0
+  colour_overlap: 0.5
 sequences:
-  sun_azimuth_offset_deg: [0.0, 0.0]
-  sun_elevation_offset_deg: [0.0, 0.0]
-  cloud_cover: [0.0, 0.0]
-  grass_dryness: [0.0, 0.0]
-  foliage_dryness: [0.0, 0.0]
-  wetness: [0.0, 0.0]
+  sun_azimuth_offset_deg: [-70.0, 70.0]
+  sun_elevation_offset_deg: [-25.0, 15.0]
+  cloud_cover: [0.0, 0.7]
+  grass_dryness: [0.0, 0.6]
+  foliage_dryness: [0.0, 0.4]
+  wetness: [0.0, 0.8]
   dry_grass_color: [0.55, 0.47, 0.26]
   dry_foliage_color: [0.46, 0.32, 0.13]

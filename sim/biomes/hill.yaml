@@ -20,8 +20,8 @@ grass:
   patch_wavelength_m: 35.0
   short_height_m: 0.25
   tall_height_m: 0.7
-  tufts_per_m2: 0.0
-  verge_m: 0.0
+  tufts_per_m2: 2.5
+  verge_m: 3.0
 trees:
   density_per_ha: 6.0
   height_m: [5.0, 11.0]
@@ -29,12 +29,12 @@ trees:
   crown_colors: [[0.30, 0.36, 0.15], [0.40, 0.42, 0.20], [0.26, 0.32, 0.14]]
   conifer_fraction: 0.15
   cluster_wavelength_m: 80.0
-  crown_clusters: 1
+  crown_clusters: 5
 bushes:
   density_per_ha: 25.0
   height_m: [0.4, 1.6]
   colors: [[0.42, 0.42, 0.22], [0.50, 0.47, 0.25], [0.36, 0.38, 0.19]]
-  clusters: 1
+  clusters: 3
 rocks:
   density_per_ha: 14.0
   height_m: [0.3, 1.6]
@@ -57,13 +57,13 @@ texture:
   grain_contrast: 0.5
   patch_contrast: 0.35
   texels_per_m: 10
-  colour_overlap: 0.0
+  colour_overlap: 0.75
 sequences:
-  sun_azimuth_offset_deg: [0.0, 0.0]
-  sun_elevation_offset_deg: [0.0, 0.0]
-  cloud_cover: [0.0, 0.0]
-  grass_dryness: [0.0, 0.0]
-  foliage_dryness: [0.0, 0.0]
-  wetness: [0.0, 0.0]
-  dry_grass_color: [0.62, 0.54, 0.32]
+  sun_azimuth_offset_deg: [-70.0, 70.0]
+  sun_elevation_offset_deg: [-25.0, 15.0]
+  cloud_cover: [0.0, 0.7]
+  grass_dryness: [0.2, 0.8]
+  foliage_dryness: [0.0, 0.3]
+  wetness: [0.0, 0.5]
+  dry_grass_color: [0.56, 0.54, 0.30]
   dry_foliage_color: [0.44, 0.36, 0.17]

@@ -20,8 +20,8 @@ grass:
   patch_wavelength_m: 22.0
   short_height_m: 0.06
   tall_height_m: 0.35
-  tufts_per_m2: 0.0
-  verge_m: 0.0
+  tufts_per_m2: 2.5
+  verge_m: 3.0
 trees:
   density_per_ha: 90.0
   height_m: [5.0, 14.0]
@@ -29,12 +29,12 @@ trees:
   crown_colors: [[0.08, 0.16, 0.11], [0.52, 0.57, 0.58], [0.11, 0.20, 0.14], [0.70, 0.74, 0.76]]
   conifer_fraction: 0.92
   cluster_wavelength_m: 45.0
-  crown_clusters: 1
+  crown_clusters: 5
 bushes:
   density_per_ha: 20.0
   height_m: [0.3, 1.2]
   colors: [[0.76, 0.78, 0.82], [0.30, 0.30, 0.27]]
-  clusters: 1
+  clusters: 3
 rocks:
   density_per_ha: 6.0
   height_m: [0.3, 1.3]
@@ -57,13 +57,13 @@ texture:
   grain_contrast: 0.22
   patch_contrast: 0.18
   texels_per_m: 10
-  colour_overlap: 0.0
+  colour_overlap: 0.6
 sequences:
-  sun_azimuth_offset_deg: [0.0, 0.0]
-  sun_elevation_offset_deg: [0.0, 0.0]
-  cloud_cover: [0.0, 0.0]
-  grass_dryness: [0.0, 0.0]
-  foliage_dryness: [0.0, 0.0]
-  wetness: [0.0, 0.0]
+  sun_azimuth_offset_deg: [-70.0, 70.0]
+  sun_elevation_offset_deg: [-25.0, 15.0]
+  cloud_cover: [0.0, 0.7]
+  grass_dryness: [0.0, 0.5]
+  foliage_dryness: [0.0, 0.2]
+  wetness: [0.0, 0.6]
   dry_grass_color: [0.60, 0.56, 0.44]
   dry_foliage_color: [0.40, 0.33, 0.20]

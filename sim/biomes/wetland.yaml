@@ -21,8 +21,8 @@ grass:
   patch_wavelength_m: 14.0
   short_height_m: 0.3
   tall_height_m: 0.95
-  tufts_per_m2: 0.0
-  verge_m: 0.0
+  tufts_per_m2: 2.5
+  verge_m: 3.0
 trees:
   density_per_ha: 60.0
   height_m: [4.0, 9.0]
@@ -30,12 +30,12 @@ trees:
   crown_colors: [[0.56, 0.64, 0.54], [0.64, 0.70, 0.60], [0.50, 0.58, 0.48]]
   conifer_fraction: 0.0
   cluster_wavelength_m: 50.0
-  crown_clusters: 1
+  crown_clusters: 5
 bushes:
   density_per_ha: 90.0
   height_m: [0.6, 1.9]
   colors: [[0.12, 0.26, 0.12], [0.18, 0.32, 0.16], [0.10, 0.20, 0.10]]
-  clusters: 1
+  clusters: 3
 rocks:
   density_per_ha: 1.0
   height_m: [0.3, 0.8]
@@ -58,13 +58,13 @@ texture:
   grain_contrast: 0.5
   patch_contrast: 0.45
   texels_per_m: 10
-  colour_overlap: 0.0
+  colour_overlap: 0.75
 sequences:
-  sun_azimuth_offset_deg: [0.0, 0.0]
-  sun_elevation_offset_deg: [0.0, 0.0]
-  cloud_cover: [0.0, 0.0]
-  grass_dryness: [0.0, 0.0]
-  foliage_dryness: [0.0, 0.0]
-  wetness: [0.0, 0.0]
+  sun_azimuth_offset_deg: [-70.0, 70.0]
+  sun_elevation_offset_deg: [-25.0, 15.0]
+  cloud_cover: [0.0, 0.7]
+  grass_dryness: [0.0, 0.5]
+  foliage_dryness: [0.0, 0.4]
+  wetness: [0.3, 1.0]
   dry_grass_color: [0.58, 0.52, 0.30]
   dry_foliage_color: [0.45, 0.36, 0.17]

@@ -16,7 +16,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_valida
 from sim.yaml_file import bundled_or_file, read_model_cached
 
 CAMERA_DIR = Path(__file__).resolve().parent.parent / "cameras"
-DEFAULT_PROFILE = "ideal"
+DEFAULT_PROFILE = "atv"
 
 
 def _as_tuple(v: object) -> object:

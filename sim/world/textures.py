@@ -15,6 +15,10 @@ from sim.world.objects import ATLAS_GRID
 from sim.world.terrain import COARSE, Terrain
 
 GRAIN_PERIOD = 512
+CENTRE_STRIP_M = 0.35
+"""Half-width (m, 1/e) of the strip of grass between a trail's ruts where a biome's colours overlap."""
+BARE_GROUND_SHIFT = 0.25
+"""How much more of the grass is bare soil at a colour overlap of 1 (a shift of the mottle's threshold)."""
 
 
 class GroundPainter:
@@ -86,11 +90,16 @@ class GroundPainter:
         tall = _palette_blend(b.grass.tall_colors, mix)
         tall_w = np.clip((f["tall"] - 0.3) / 0.4, 0, 1)[..., None]
         grass = short * (1 - tall_w) + tall * tall_w
-        dirt = np.clip((f["mottle"] - 0.35) * 4, 0, 1)[..., None] * 0.6
+        ov = b.texture.colour_overlap
+        dirt = np.clip((f["mottle"] - 0.35 + BARE_GROUND_SHIFT * ov) * 4, 0, 1)[..., None] * (0.6 + 0.3 * ov)
         ground = grass * (1 - dirt) + np.asarray(b.grass.dirt_color) * dirt
         trail = _palette_blend(b.trail.colors, np.clip(f["mottle"] * 2 + 0.5, 0, 1)[..., None])
         rut = np.exp(-(((np.abs(f["lat"]) - 0.75) / 0.22) ** 2))[..., None]
         trail = trail * (1 - 0.6 * rut) + np.asarray(b.trail.rut_color) * 0.6 * rut
+        if ov > 0:  # grass grows between the ruts and over the trail in patches, as on a two-track
+            strip = np.exp(-((f["lat"] / CENTRE_STRIP_M) ** 2)) * np.clip(f["mix"] * 2 + 0.6, 0, 1)
+            cover = (ov * np.clip(strip + np.clip(f["mix"] - 0.15, 0, 1) * 2, 0, 1))[..., None]
+            trail = trail * (1 - cover) + grass * cover
         edge = np.clip((f["dist"] - f["half"]) / b.trail.edge_softness_m + 0.5, 0, 1)[..., None]
         rgb = trail * (1 - edge) + ground * edge
         return rgb * (1 + b.texture.patch_contrast * f["mottle"])[..., None]
