@@ -65,6 +65,6 @@ sequences:
   cloud_cover: [0.0, 0.7]
   grass_dryness: [0.0, 0.5]
   foliage_dryness: [0.0, 0.4]
-  wetness: [0.3, 1.0]
+  wetness: [0.0, 0.5]
   dry_grass_color: [0.58, 0.52, 0.30]
   dry_foliage_color: [0.45, 0.36, 0.17]

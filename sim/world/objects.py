@@ -288,7 +288,7 @@ def build_tufts(rng: np.random.Generator, terrain: Terrain, biomes: list[Biome])
     tall = terrain.sample(terrain.tall_mask, xy[:, 0], xy[:, 1]) > 0.5
     blade = w @ np.array([[b.grass.short_height_m, b.grass.tall_height_m] for b in biomes])
     h = np.where(tall, blade[:, 1], blade[:, 0]) * rng.uniform(0.6, 1.1, n)
-    r = np.maximum(h, 0.1) * rng.uniform(0.35, 0.7, n)
+    r = np.maximum(h, 0.1) * rng.uniform(0.2, 0.4, n)
     tmpl = tuft()
     jit = rng.uniform(0.75, 1.2, (n, len(tmpl[0])))
     part = _part("tufts", Surface.TALL_GRASS, tmpl, np.column_stack([r, r, h]), rng.uniform(0, 2 * np.pi, n),

@@ -17,6 +17,9 @@ from sim.world.terrain import COARSE, Terrain
 GRAIN_PERIOD = 512
 CENTRE_STRIP_M = 0.35
 """Half-width (m, 1/e) of the strip of grass between a trail's ruts where a biome's colours overlap."""
+DEAD_GRASS_SHIFT = 0.3
+"""How much more of the grass is dead (the biome's dry grass colour) in metre-scale patches at a colour overlap of
+1, and how much more of the trail dark wet litter."""
 BARE_GROUND_SHIFT = 0.25
 """How much more of the grass is bare soil at a colour overlap of 1 (a shift of the mottle's threshold)."""
 
@@ -31,6 +34,7 @@ class GroundPainter:
         self.grids.update({f"w{i}": np.ascontiguousarray(terrain.biome_w[..., i]) for i in range(len(biomes))})
         self.grain = tileable_detail(rng, GRAIN_PERIOD)
         self.grain2 = tileable_detail(rng, GRAIN_PERIOD, octaves=3)
+        self.clumps = tileable_detail(rng, GRAIN_PERIOD, octaves=3, first_cells=8)
         ny, nx = terrain.shape
         xs = terrain.origin[0] + np.arange(0, nx, COARSE) * terrain.cell_m
         ys = terrain.origin[1] + np.arange(0, ny, COARSE) * terrain.cell_m
@@ -54,11 +58,14 @@ class GroundPainter:
         fields["mottle"], fields["mix"] = at(self.mottle, COARSE), at(self.mix, COARSE)
         return fields
 
+    def _texels(self, row: int, col: int) -> tuple[np.ndarray, np.ndarray]:
+        """Indices into the periodic detail textures of tile (row, col)'s texels, continuous across tiles."""
+        n = self.size
+        return (np.arange(n) + (10_000 - row) * (n - 1)) % GRAIN_PERIOD, (np.arange(n) + col * (n - 1)) % GRAIN_PERIOD
+
     def _grain(self, row: int, col: int) -> tuple[np.ndarray, np.ndarray]:
         """Texel-scale grain at full texture resolution, continuous across tiles."""
-        n = self.size
-        gi = (np.arange(n) + col * (n - 1)) % GRAIN_PERIOD
-        gj = (np.arange(n) + (10_000 - row) * (n - 1)) % GRAIN_PERIOD
+        gj, gi = self._texels(row, col)
         return self.grain[np.ix_(gj, gi)], self.grain2[np.ix_((gj * 3) % GRAIN_PERIOD, (gi * 3) % GRAIN_PERIOD)]
 
     def paint(self, row: int, col: int) -> np.ndarray:
@@ -69,6 +76,8 @@ class GroundPainter:
         """
         half = self.size // 2
         f = self._fields(row, col, half)
+        gj, gi = self._texels(row, col)
+        f["clumps"] = cv2.resize(self.clumps[np.ix_(gj, gi)], (half, half), interpolation=cv2.INTER_AREA)
         rgb = np.zeros((half, half, 3), np.float32)
         tall = np.zeros((half, half), np.float32)
         for i, b in enumerate(self.biomes):
@@ -96,7 +105,12 @@ class GroundPainter:
         trail = _palette_blend(b.trail.colors, np.clip(f["mottle"] * 2 + 0.5, 0, 1)[..., None])
         rut = np.exp(-(((np.abs(f["lat"]) - 0.75) / 0.22) ** 2))[..., None]
         trail = trail * (1 - 0.6 * rut) + np.asarray(b.trail.rut_color) * 0.6 * rut
-        if ov > 0:  # grass grows between the ruts and over the trail in patches, as on a two-track
+        if ov > 0:  # metre-scale patches of dead grass in the grass, of dark wet litter on the trail
+            dead = np.clip((f["clumps"] - (0.35 - DEAD_GRASS_SHIFT * ov)) * 3, 0, 1)[..., None] * ov
+            ground = ground * (1 - 0.7 * dead) + np.asarray(b.sequences.dry_grass_color) * 0.7 * dead
+            litter = np.clip((-f["clumps"] - (0.35 - DEAD_GRASS_SHIFT * ov)) * 3, 0, 1)[..., None] * ov
+            trail = trail * (1 - 0.35 * litter)
+            # grass grows between the ruts and over the trail in patches, as on a two-track
             strip = np.exp(-((f["lat"] / CENTRE_STRIP_M) ** 2)) * np.clip(f["mix"] * 2 + 0.6, 0, 1)
             cover = (ov * np.clip(strip + np.clip(f["mix"] - 0.15, 0, 1) * 2, 0, 1))[..., None]
             trail = trail * (1 - cover) + grass * cover
