@@ -15,8 +15,8 @@ from sim.world.objects import ATLAS_GRID
 from sim.world.terrain import COARSE, Terrain
 
 GRAIN_PERIOD = 512
-CENTRE_STRIP_M = 0.35
-"""Half-width (m, 1/e) of the strip of grass between a trail's ruts where a biome's colours overlap."""
+CENTRE_STRIP_M = 0.45
+"""Half-width (m) of the strip of grass between a trail's ruts (at 0.75 m) where a biome's colours overlap."""
 DEAD_GRASS_SHIFT = 0.3
 """How much more of the grass is dead (the biome's dry grass colour) in metre-scale patches at a colour overlap of
 1, and how much more of the trail dark wet litter."""
@@ -111,8 +111,8 @@ class GroundPainter:
             litter = np.clip((-f["clumps"] - (0.35 - DEAD_GRASS_SHIFT * ov)) * 3, 0, 1)[..., None] * ov
             trail = trail * (1 - 0.35 * litter)
             # grass grows between the ruts and over the trail in patches, as on a two-track
-            strip = np.exp(-((f["lat"] / CENTRE_STRIP_M) ** 2)) * np.clip(f["mix"] * 2 + 0.6, 0, 1)
-            cover = (ov * np.clip(strip + np.clip(f["mix"] - 0.15, 0, 1) * 2, 0, 1))[..., None]
+            strip = np.exp(-((f["lat"] / CENTRE_STRIP_M) ** 4)) * np.clip(0.7 + 1.5 * f["clumps"], 0, 1)
+            cover = (ov * np.clip(strip + np.clip(f["mix"] - 0.1, 0, 1) * 3, 0, 1))[..., None]
             trail = trail * (1 - cover) + grass * cover
         edge = np.clip((f["dist"] - f["half"]) / b.trail.edge_softness_m + 0.5, 0, 1)[..., None]
         rgb = trail * (1 - edge) + ground * edge
