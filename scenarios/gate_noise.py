@@ -58,8 +58,10 @@ def nuisances() -> tuple[list[Condition], list[str]]:
     out = [Condition("sensor seed 1", sensor_seed=1), Condition("sensor seed 2", sensor_seed=2),
            Condition(f"torch on {threads} thread{'s' * (threads > 1)}", threads=threads),
            Condition(f"precision {other}", precision=other)]
+    if torch.backends.cpu.get_cpu_capability() not in ("AVX2", "DEFAULT"):  # AVX-512: the AVX2 kind is a cap away
+        out.append(Condition("AVX2-only CPU (approximated)", cpu="avx2"))
     if amx_in_use():
-        return [*out, Condition("AVX2-only CPU (approximated)", cpu="avx2")], []
+        return out, []
     return out, ["the AVX-512 + AMX CPU kind cannot be approximated without AMX; its bf16 arithmetic is measured "
                  "by 'precision bf16' (emulated here)"]
 
