@@ -13,11 +13,24 @@ Mesh = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 def prism(sides: int, r_bottom: float = 1.0, r_top: float = 1.0, height: float = 1.0) -> Mesh:
     """A closed n-sided frustum standing on z=0; a cone when ``r_top`` is 0."""
+    ring = _ring(sides)
+    return _closed_band(np.column_stack([ring * r_bottom, np.zeros(sides)]),
+                        np.column_stack([ring * r_top, np.full(sides, height)]), height, np.ones(sides), 1.0)
+
+
+def _ring(sides: int) -> np.ndarray:
+    """(sides, 2) unit circle points, counter-clockwise from +x."""
     a = np.linspace(0, 2 * np.pi, sides, endpoint=False)
-    ring = np.stack([np.cos(a), np.sin(a)], 1)
-    bottom = np.column_stack([ring * r_bottom, np.zeros(sides)])
-    top = np.column_stack([ring * r_top, np.full(sides, height)])
-    verts = np.vstack([bottom, top, [[0, 0, 0], [0, 0, height]]])
+    return np.stack([np.cos(a), np.sin(a)], 1)
+
+
+def _closed_band(bottom: np.ndarray, top: np.ndarray, top_centre_z: float, top_v: np.ndarray,
+                 top_centre_v: float) -> Mesh:
+    """A closed mesh from a bottom and a top ring of n vertices each (n,3): the band between them, a bottom cap
+    fanned from the origin and a top cap fanned from (0, 0, ``top_centre_z``); v runs 0 at the bottom to
+    ``top_v`` (n,) at the top ring and ``top_centre_v`` at the top centre."""
+    sides = len(bottom)
+    verts = np.vstack([bottom, top, [[0, 0, 0], [0, 0, top_centre_z]]])
     i = np.arange(sides)
     j = (i + 1) % sides
     side = np.concatenate([np.stack([i, j, sides + j], 1), np.stack([i, sides + j, sides + i], 1)])
@@ -25,7 +38,7 @@ def prism(sides: int, r_bottom: float = 1.0, r_top: float = 1.0, height: float =
     caps = np.concatenate([np.stack([np.full(sides, cb), j, i], 1),
                            np.stack([np.full(sides, ct), sides + i, sides + j], 1)])
     uv = np.column_stack([np.concatenate([i / sides, i / sides, [0.5, 0.5]]),
-                          np.concatenate([np.zeros(sides), np.ones(sides), [0.0, 1.0]])])
+                          np.concatenate([np.zeros(sides), top_v, [0.0, top_centre_v]])])
     return verts, np.concatenate([side, caps]).astype(np.int64), uv
 
 
@@ -80,18 +93,7 @@ def instances(
 def tuft(sides: int = 6) -> Mesh:
     """A closed grass tuft of unit height: a narrow base flaring to a ragged crown of blade tips (alternately
     full and 0.7 high) around a dip, so it reads as blades rather than a cup."""
-    a = np.linspace(0, 2 * np.pi, sides, endpoint=False)
-    ring = np.stack([np.cos(a), np.sin(a)], 1)
+    ring = _ring(sides)
     tips = np.where(np.arange(sides) % 2 == 0, 1.0, 0.7)
-    bottom = np.column_stack([ring * 0.3, np.zeros(sides)])
-    top = np.column_stack([ring, tips])
-    verts = np.vstack([bottom, top, [[0, 0, 0], [0, 0, 0.55]]])
-    i = np.arange(sides)
-    j = (i + 1) % sides
-    side = np.concatenate([np.stack([i, j, sides + j], 1), np.stack([i, sides + j, sides + i], 1)])
-    cb, ct = 2 * sides, 2 * sides + 1
-    caps = np.concatenate([np.stack([np.full(sides, cb), j, i], 1),
-                           np.stack([np.full(sides, ct), sides + i, sides + j], 1)])
-    uv = np.column_stack([np.concatenate([i / sides, i / sides, [0.5, 0.5]]),
-                          np.concatenate([np.zeros(sides), tips, [0.0, 0.55]])])
-    return verts, np.concatenate([side, caps]).astype(np.int64), uv
+    return _closed_band(np.column_stack([ring * 0.3, np.zeros(sides)]), np.column_stack([ring, tips]), 0.55, tips,
+                        0.55)
