@@ -38,7 +38,8 @@ class LearnerConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
     ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
     buffers: BufferConfig = field(default_factory=BufferConfig)
-    decoder_widths: tuple[int, int, int, int] = DEFAULT_WIDTHS
+    decoder_widths: tuple[int, ...] = DEFAULT_WIDTHS
+    """The decoder's stage channels (``UNetDecoder``): four stages predict at stride 2, three at stride 4."""
     publish_latency_s: float = 10.0
     """A head trained on a buffer serves only this long (simulated s) after the buffer was ready."""
     inference_frames: int = 10

@@ -65,8 +65,11 @@ def _labels(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from scenarios.schema import load_scenario, resolve_scenario_path
 
-    sc = load_scenario(args.scenario, seed=args.seed)  # before torch and the runner load: a bad file fails fast
-    out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}-seed{sc.seed}"
+    _recipe_flag(args.recipe)
+    over = None if args.recipe is None else {"training": {"recipe": args.recipe}}
+    sc = load_scenario(args.scenario, seed=args.seed, overrides=over)  # before the runner loads: fails fast
+    recipe = "" if args.recipe is None else f"-{Path(args.recipe).stem}"
+    out = Path(args.out) if args.out else Path("out/runs") / f"{sc.name}{recipe}-seed{sc.seed}"
     check_output_dir(out, args.overwrite)
     from scenarios.methods import online
 
@@ -251,13 +254,14 @@ def _tables(args: argparse.Namespace) -> int:
         from scenarios.selection_profile import load_profile
 
         load_profile(args.profile)  # a bad name fails before anything runs
+    _recipe_flag(args.recipe)
     tables = {**TABLES, **ENSEMBLE_TABLE} if args.ensemble else TABLES
     unknown = sorted(set(dict(args.seeds_of)) - {Path(n).stem for n in table_scenarios(tables)})
     if unknown:
         raise ValueError(f"--seeds-of {', '.join(unknown)}: not a scenario of these tables")
     continued = (args.resume or args.tables_only) and not args.overwrite and out.is_dir()
-    sweep = (resume_sweep(out, args.seeds, dict(args.seeds_of), args.profile) if continued
-             else Sweep(args.seeds or 3, dict(args.seeds_of), args.profile))
+    sweep = (resume_sweep(out, args.seeds, dict(args.seeds_of), args.profile, args.recipe) if continued
+             else Sweep(args.seeds or 3, dict(args.seeds_of), args.profile, args.recipe))
     sweep.validate(table_scenarios(tables))  # before anything is written
     if not args.tables_only and (args.overwrite or not out.exists() or not any(out.iterdir())):
         fresh_dir(out)
@@ -344,6 +348,21 @@ def _recorded(path: Path) -> str:
     return ", ".join(f"{topic} {count}" for topic, count in bag_topics(path).items()) + " (ROS 2 bag, MCAP)"
 
 
+def _recipe_flag(recipe: str | None) -> None:
+    """``--recipe``: refused unless it names a training recipe that loads (None: the scenario's own)."""
+    if recipe is None:
+        return
+    from pydantic import ValidationError
+
+    from scenarios.schema import Training
+    from sim.yaml_file import first_problem
+
+    try:
+        Training.model_validate({"recipe": recipe})
+    except ValidationError as exc:
+        raise ValueError(f"--recipe: {first_problem(exc)}") from None
+
+
 def _camera_flag(profile: str) -> None:
     """``--camera``: refused unless it names a camera profile that loads."""
     from sim.sensors.camera_profile import load_profile
@@ -389,11 +408,12 @@ def _bench(args: argparse.Namespace) -> int:
         if args.what == "loop":  # its memory trace so far is kept beside the figures
             json_path = Path(args.json)
             check_output_file(json_path.with_name(json_path.stem + ".partial.json"), args.overwrite)
+    _recipe_flag(args.recipe)
     from scenarios.bench import run_bench
 
     return run_bench(args.what, Path(args.json) if args.json else None, quick=args.quick,
                      scenario=args.scenario, seconds=args.seconds, speed_mps=args.speed,
-                     label_process=not args.in_process, methods=args.methods)
+                     label_process=not args.in_process, methods=args.methods, recipe=args.recipe)
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -404,11 +424,13 @@ def _replay(args: argparse.Namespace) -> int:
     if out == src or src in out.parents or out in src.parents:
         raise ValueError(f"--out {args.out}: is, holds or lies inside the replayed {args.source}; name another")
     check_output_dir(Path(args.out), args.overwrite)
-    settings = ReplaySettings(profile=args.profile, steps_per_cycle=args.steps, seed=args.seed,
+    settings = ReplaySettings(profile=args.profile, recipe=args.recipe, steps_per_cycle=args.steps, seed=args.seed,
                               image_size=args.image_size)
+    from scenarios.replay import replay_training
     from scenarios.selection_profile import load_profile
 
-    load_profile(settings.profile)  # a bad profile is refused before any work
+    load_profile(settings.profile)  # a bad profile or recipe is refused before any work
+    replay_training(settings)
     if is_bag(source_path):
         from alter.ros_bag import BagLog, BagOptions, BagTopics
 

@@ -7,6 +7,7 @@ import argparse
 import math
 from typing import NoReturn
 
+from scenarios.training_recipe import bundled_recipes
 from sim.sensors.camera_profile import DEFAULT_PROFILE
 from sim.world.biome import bundled_biomes
 
@@ -92,11 +93,18 @@ def _add_labels(sub) -> None:
     lab.set_defaults(handler="labels")
 
 
+def _recipe_flag(p: argparse.ArgumentParser, default: str | None) -> None:
+    p.add_argument("--recipe", default=default, metavar="NAME_OR_PATH",
+                   help=f"the training recipe (scenarios/recipes: {', '.join(bundled_recipes())}, or a YAML path; "
+                        f"default: {default or 'the scenario' + chr(39) + 's own'})")
+
+
 def _add_run(sub) -> None:
     r = sub.add_parser("run", help="run a scenario (catalog name or YAML path) and write its report")
     r.add_argument("scenario")
     r.add_argument("--seed", type=SEED, default=None, help="override the scenario's seed")
     _outputs(r, None, "run directory (default out/runs/NAME-seedN)")
+    _recipe_flag(r, None)
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--label-process", action="store_true",
                    help="label in a process beside the loop (same metrics; faster with 2 cores or more; not "
@@ -130,6 +138,7 @@ def _add_tables(sub) -> None:
     tb.add_argument("--profile", default=None, metavar="NAME_OR_PATH",
                     help="the selection profile of every run (scenarios/selection: paper, lite0-sim; default: "
                          "each scenario's own)")
+    _recipe_flag(tb, None)
     tb.add_argument("--seeds-of", action="append", default=[], type=_seeds_of, metavar="SCENARIO=N",
                     help="another seed count for one scenario, e.g. forest2_to_hill2=5 (repeatable)")
     tb.add_argument("--tables-only", action="store_true",
@@ -279,6 +288,7 @@ def _add_bench(sub) -> None:
                    help="loop: cruise speed (m/s; a long drive slower keeps the world under ~2 km of route)")
     b.add_argument("--methods", type=_methods, default=("alter",),
                    help="loop: the methods to run, comma-separated, or 'all' for the scenario's (default: alter)")
+    _recipe_flag(b, None)
     b.set_defaults(handler="bench")
 
 
@@ -312,7 +322,9 @@ def _add_replay(sub) -> None:
                     help="resize images to this (default: as recorded; width and half the height must be "
                          "multiples of 32)")
     rp.add_argument("--profile", default="paper", help="selection profile (scenarios/selection: paper, lite0-sim)")
-    rp.add_argument("--steps", type=_number(int, 1, 10_000), default=30, help="training steps per 10 s cycle")
+    _recipe_flag(rp, "paper")
+    rp.add_argument("--steps", type=_number(int, 1, 10_000), default=None,
+                    help="training steps per 10 s cycle (default: the recipe's)")
     rp.add_argument("--seed", type=SEED, default=0, help="seed of the new heads")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     rp.set_defaults(handler="replay")

@@ -13,21 +13,26 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from pydantic import ValidationError
 
 from alter.frames import LIDAR, CameraImage, LidarSweep, PoseStamped
 from alter.log_checks import LogError
+from sim.yaml_file import first_problem
 
 Message = PoseStamped | LidarSweep | CameraImage
 
 
 @dataclass(frozen=True)
 class ReplaySettings:
-    """ALTER's settings for a replay: the selection profile (``scenarios/selection``), training steps per
-    10 s cycle, arithmetic, the seed of the new heads, and the size images are resized to (None: as recorded;
+    """ALTER's settings for a replay: the selection profile (``scenarios/selection``), the training recipe and
+    steps per 10 s cycle, arithmetic, the seed of the new heads, and the size images are resized to (None: as recorded;
     the model needs width and half the height in multiples of 32)."""
 
     profile: str = "paper"
-    steps_per_cycle: int = 30
+    recipe: str = "paper"
+    """The training recipe (``scenarios/recipes``, or a path)."""
+    steps_per_cycle: int | None = None
+    """None: the recipe's."""
     precision: str = "auto"
     seed: int = 0
     image_size: tuple[int, int] | None = None
@@ -58,13 +63,27 @@ def first_image_size(messages: Iterator[Message]) -> tuple[int, int]:
     raise LogError("the drive holds no camera images")
 
 
+def replay_training(settings: ReplaySettings):
+    """The ``training`` settings of a replay: its recipe, its step count (where given) and precision; ValueError
+    naming the recipe's problem."""
+    from scenarios.schema import Training
+
+    fields = {"recipe": settings.recipe, "precision": settings.precision}
+    if settings.steps_per_cycle is not None:
+        fields["steps_per_cycle"] = settings.steps_per_cycle
+    try:
+        return Training.model_validate(fields)
+    except ValidationError as exc:
+        raise ValueError(f"--recipe {settings.recipe}: {first_problem(exc)}") from None
+
+
 def _learner(settings: ReplaySettings, size: tuple[int, int]):
     """ALTER from scratch (no pretrained head: LiDAR serves until its first head is published)."""
     from alter.learner import AlterLearner, LearnerConfig
     from alter.model.encoder import FrozenEncoder
     from alter.model.ensemble import EnsembleConfig
     from alter.model.frame_cache import FrameCache, ModelInput
-    from alter.model.trainer import TrainConfig
+    from scenarios.runner import train_config
     from scenarios.selection_profile import load_profile
 
     try:
@@ -73,7 +92,8 @@ def _learner(settings: ReplaySettings, size: tuple[int, int]):
         raise LogError(f"images of {size[0]}x{size[1]}: {exc}; pass --image-size, e.g. 512x384") from None
     profile = load_profile(settings.profile)
     cache = FrameCache(FrozenEncoder(), model_input, precision=settings.precision)
-    cfg = LearnerConfig(train=TrainConfig(steps_per_cycle=settings.steps_per_cycle, precision=settings.precision),
+    training = replay_training(settings)
+    cfg = LearnerConfig(train=train_config(training), decoder_widths=tuple(training.decoder_widths),
                         ensemble=EnsembleConfig(cd_new=profile.cd_new, cd_lidar=profile.cd_lidar),
                         seed=settings.seed)
     return AlterLearner(cache, cfg, None)
@@ -134,7 +154,8 @@ def _summary(source, settings: ReplaySettings, size, frames: list[dict], labels:
              wall_s: float) -> dict:
     sources = [f["source"] for f in frames]
     return {"source": str(getattr(source, "path", "")), "kind": "ros-bag" if hasattr(source, "topics") else "log",
-            "settings": asdict(settings) | {"image_size": list(size)},
+            "settings": asdict(settings) | {"image_size": list(size),
+                                            "steps_per_cycle": replay_training(settings).steps_per_cycle},
             "duration_s": round(source.duration_s, 3), "wall_s": round(wall_s, 1), "machine": platform.machine(),
             "dropped": dict(getattr(source, "dropped", {})), "bag": dict(getattr(source, "meta", {})) if
             hasattr(source, "topics") else None,

@@ -39,7 +39,8 @@ def _markdown(s: dict) -> str:
 
 {s['kind']}, {s['duration_s']:.1f} s of odometry; {len(frames)} images; left out: {_dropped(s)};
 {len(s['labels'])} near-to-far labels; images at {settings['image_size'][0]}x{settings['image_size'][1]};
-selection profile {settings['profile']}, {settings['steps_per_cycle']} training steps per cycle, seed
+selection profile {settings['profile']}, training recipe {settings.get('recipe', 'paper')},
+{settings['steps_per_cycle']} training steps per cycle, seed
 {settings['seed']}. Replayed in {s['wall_s']:.0f} s of wall time. No truth: nothing here is scored.
 
 - LiDAR served {100 * s['lidar_fallback_fraction']:.1f}% of the frames; the first frame served by a head:

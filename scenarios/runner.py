@@ -28,20 +28,26 @@ from scenarios.methods import ALTER_FAMILY, METHODS, is_start_run, online, start
 from scenarios.metrics import Scorer, fill_each, frame_miou
 from scenarios.pretrained import SHAPING_CODE, code_fingerprint, pretrained_heads
 from scenarios.returns import returns
-from scenarios.schema import Scenario
+from scenarios.schema import Scenario, Training
 from scenarios.starts import average_starts
 from scenarios.world_setup import drive_spec_for, faults_for, label_config_for, world_for
 from sim.output_dir import write_atomically
 
 F15_S = 15.0
-RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml", "scenarios/selection/*.yaml")
+RUN_CODE = SHAPING_CODE + ("scenarios/**/*.py", "scenarios/catalog/*.yaml", "scenarios/selection/*.yaml",
+                          "scenarios/recipes/*.yaml")
 """The source whose fingerprint a run records (``metrics.json`` ``code``): everything that can change its figures."""
+
+
+def train_config(t: Training) -> TrainConfig:
+    """A scenario's ``training`` (its recipe applied) as the trainer's settings."""
+    return TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds, precision=t.precision,
+                       batch_frames=t.batch_frames)
 
 
 def learner_config(sc: Scenario) -> LearnerConfig:
     t, sel = sc.training, sc.selection
-    return LearnerConfig(train=TrainConfig(steps_per_cycle=t.steps_per_cycle, train_seconds=t.train_seconds,
-                                           precision=t.precision, batch_frames=t.batch_frames),
+    return LearnerConfig(train=train_config(t), decoder_widths=tuple(t.decoder_widths),
                          ensemble=EnsembleConfig(cd_new=sel.cd_new, cd_lidar=sel.cd_lidar),
                          inference_window_s=sel.inference_window_s, straddle=sel.straddle, serve=sel.serve,
                          lidar_beyond=sel.lidar_beyond, usable_frames=sel.usable_frames,

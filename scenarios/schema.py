@@ -5,15 +5,17 @@ field and what is wrong (``ScenarioError``); nothing is written before a file ha
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from alter.config import CostConfig, LabelConfig
+from alter.model.decoder import DEFAULT_WIDTHS
 from alter.model.frame_cache import ModelInput
 from scenarios.methods import DEFAULT_METHODS
 from scenarios.methods import METHODS as METHOD_TABLE
 from scenarios.selection_profile import load_profile
+from scenarios.training_recipe import load_recipe
 from sim.faults.fault import FAULTS
 from sim.faults.schedule import sensor_of
 from sim.sensors.camera_profile import DEFAULT_PROFILE as DEFAULT_CAMERA_PROFILE
@@ -127,7 +129,24 @@ class Window(Strict):
 
 
 class Training(Strict):
-    """The training budget per 10 s cycle: optimizer steps (deterministic) or, if set, wall seconds."""
+    """The training budget per 10 s cycle: optimizer steps (deterministic) or, if set, wall seconds; the frames
+    of a step and the decoder's stages. The defaults are the paper's recipe."""
+
+    recipe: str | None = Field(None, min_length=1, max_length=4096)
+    """A training recipe (``scenarios/recipes``, or a path) whose fields apply where this mapping does not set
+    them."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_recipe(cls, data: Any) -> Any:
+        if isinstance(data, dict) and isinstance(data.get("recipe"), str):
+            recipe, path = load_recipe(data["recipe"])
+            try:
+                cls.model_validate(recipe.training)
+            except ValidationError as exc:
+                raise ValueError(f"{path}: training.{first_problem(exc)}") from None
+            data = {**recipe.training, **data}
+        return data
 
     steps_per_cycle: int = Field(30, ge=0, le=10_000)
     train_seconds: float | None = Field(None, ge=0, le=600)
@@ -137,6 +156,10 @@ class Training(Strict):
     precision: Literal["auto", "fp32", "bf16"] = "auto"
     batch_frames: int | None = Field(None, ge=1, le=64)
     """Frames each training step draws from the cycle's 10 (None: all 10, the paper's batch)."""
+    decoder_widths: list[Annotated[int, Field(ge=1, le=1024)]] = Field(
+        default_factory=lambda: list(DEFAULT_WIDTHS), min_length=1, max_length=4)
+    """Channels of the decoder's stages, stride 16 first; three stages predict the cost at stride 4 (the
+    paper's U-Net: four, to stride 2)."""
 
 
 class Selection(Strict):

@@ -49,28 +49,36 @@ class Sweep:
     profile: str | None = None
     """The selection profile of every run (a name in ``scenarios/selection`` or a path); None: each
     scenario's own."""
+    recipe: str | None = None
+    """The training recipe of every run (a name in ``scenarios/recipes`` or a path); None: each scenario's own."""
 
     def seeds_for(self, name: str) -> int:
         return self.seeds_of.get(Path(name).stem, self.seeds)
 
     def overrides(self) -> dict | None:
-        return None if self.profile is None else {"selection": {"profile": self.profile}}
+        over = {section: {key: getattr(self, key)} for key, (section, _) in SWEEP_SETTINGS.items()
+                if getattr(self, key) is not None}
+        return over or None
 
     def validate(self, names: list[str]) -> None:
-        """Every scenario loads under this sweep's profile (one that does not fit a camera fails here)."""
+        """Every scenario loads under this sweep's profile and recipe (one that does not fit fails here)."""
         for n in names:
             load_scenario(n, overrides=self.overrides())
 
     def record(self, out: Path) -> None:
-        """Write ``sweep.json``; refuse a sweep whose profile differs from the runs already in ``out``."""
-        _refuse_other_profile(out, self.profile)
+        """Write ``sweep.json``; refuse a sweep whose profile or recipe differs from the runs already in ``out``."""
+        _refuse_other_settings(out, self)
         out.mkdir(parents=True, exist_ok=True)
         (out / "sweep.json").write_text(json.dumps(asdict(self), indent=2) + "\n")
         mark(out)  # listed at once: a sweep still running (or killed) may be resumed or tabled
 
 
-def _profile_name(profile: str | None) -> str:
-    return profile or "(each scenario its own)"
+SWEEP_SETTINGS = {"profile": ("selection", "--profile"), "recipe": ("training", "--recipe")}
+"""A sweep's settings laid over every run: the scenario section each sets, and its flag."""
+
+
+def _setting_name(value: str | None) -> str:
+    return value or "(each scenario its own)"
 
 
 def recorded_sweep(out: Path) -> Sweep | None:
@@ -78,35 +86,43 @@ def recorded_sweep(out: Path) -> Sweep | None:
     if not path.is_file():
         return None
     raw = json.loads(path.read_text())
-    return Sweep(int(raw["seeds"]), {k: int(v) for k, v in raw["seeds_of"].items()}, raw["profile"])
+    return Sweep(int(raw["seeds"]), {k: int(v) for k, v in raw["seeds_of"].items()}, raw["profile"],
+                 raw.get("recipe"))
 
 
-def _refuse_other_profile(out: Path, profile: str | None) -> None:
-    """The runs in ``out`` were made under another profile: ``sweep.json`` says so, or, in a sweep from before
-    it was written, a run that names another profile (or none) while one is asked for."""
+def _refuse_other_settings(out: Path, sweep: Sweep) -> None:
+    """The runs in ``out`` were made under another profile or recipe: ``sweep.json`` says so, or, in a sweep
+    from before it was written, a run that names another one (or none) while one is asked for."""
     before = recorded_sweep(out)
-    if before is not None:
-        clash, other = before.profile != profile, before.profile
-    elif profile is None:
-        clash, other = False, None
-    else:
-        named = {json.loads(m.read_text())["scenario"]["selection"].get("profile")
-                 for m in (out / "runs").glob("*/metrics.json")} - {profile}
-        clash, other = bool(named), next(iter(sorted(named, key=str)), None)
-    if clash:
-        raise ValueError(f"--profile {_profile_name(profile)}: the runs in {out} were made with profile "
-                         f"{_profile_name(other)}; use another --out")
+    runs = None
+    for key, (section, flag) in SWEEP_SETTINGS.items():
+        want = getattr(sweep, key)
+        if before is not None:
+            clash, other = getattr(before, key) != want, getattr(before, key)
+        elif want is None:
+            clash, other = False, None
+        else:
+            if runs is None:
+                runs = [json.loads(m.read_text())["scenario"] for m in (out / "runs").glob("*/metrics.json")]
+            named = {r.get(section, {}).get(key) for r in runs} - {want}
+            clash, other = bool(named), next(iter(sorted(named, key=str)), None)
+        if clash:
+            raise ValueError(f"{flag} {_setting_name(want)}: the runs in {out} were made with {key} "
+                             f"{_setting_name(other)}; use another --out")
 
 
-def resume_sweep(out: Path, seeds: int | None, seeds_of: dict[str, int], profile: str | None) -> Sweep:
+def resume_sweep(out: Path, seeds: int | None, seeds_of: dict[str, int], profile: str | None,
+                 recipe: str | None = None) -> Sweep:
     """The sweep a ``--resume`` or ``--tables-only`` continues: the recorded one, with a seed count given here
-    taking its place and ``seeds_of`` laid over its own; a different profile is refused."""
+    taking its place and ``seeds_of`` laid over its own; a different profile or recipe is refused."""
     before = recorded_sweep(out)
     if before is None:
-        _refuse_other_profile(out, profile)
-        return Sweep(seeds or 3, seeds_of, profile)
-    _refuse_other_profile(out, before.profile if profile is None else profile)
-    return Sweep(seeds or before.seeds, {**before.seeds_of, **seeds_of}, before.profile)
+        sweep = Sweep(seeds or 3, seeds_of, profile, recipe)
+        _refuse_other_settings(out, sweep)
+        return sweep
+    _refuse_other_settings(out, Sweep(profile=before.profile if profile is None else profile,
+                                      recipe=before.recipe if recipe is None else recipe))
+    return Sweep(seeds or before.seeds, {**before.seeds_of, **seeds_of}, before.profile, before.recipe)
 
 
 def _threads(workers: int) -> int:

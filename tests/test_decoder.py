@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
+import torch.nn.functional as F
 
-from alter.model.decoder import UNetDecoder
-from alter.model.encoder import FrozenEncoder, normalise
+from alter.model.decoder import SkipStage, UNetDecoder
+from alter.model.encoder import SKIP_CHANNELS, FrozenEncoder, normalise
 from alter.model.loss import masked_mfb_mse, mfb_weights
 
 
@@ -48,3 +50,32 @@ def test_decoder_fits_a_labelled_image():
     pred = dec.predict(feats)
     assert pred.shape == (2, 64, 128) and float(pred.min()) >= 0 and float(pred.max()) <= 10
     assert float(pred[:, 40:].mean()) < 3.0 < 7.0 < float(pred[:, :20].mean())
+
+
+def test_skip_stage_is_the_convolution_of_the_concatenation():
+    """The split convolution computes the concatenation's function and weight gradient, and no gradient
+    reaches the frozen skip."""
+    torch.manual_seed(0)
+    stage = SkipStage(6, 4, 5).double()
+    x = torch.randn(2, 6, 8, 12, dtype=torch.float64, requires_grad=True)
+    skip = torch.randn(2, 4, 8, 12, dtype=torch.float64)
+    conv, bn, _ = stage
+    ref = torch.relu(bn(F.conv2d(torch.cat([x, skip], 1), conv.weight, padding=1)))
+    (gw_ref, gx_ref) = torch.autograd.grad(ref.square().sum(), (conv.weight, x))
+    out = stage(x, skip)
+    gw, gx = torch.autograd.grad(out.square().sum(), (conv.weight, x))
+    assert torch.allclose(out, ref) and torch.allclose(gw, gw_ref) and torch.allclose(gx, gx_ref)
+    assert not skip.requires_grad and skip.grad is None
+
+
+@pytest.mark.parametrize(("widths", "stride"), [((96, 64, 32, 16), 2), ((96, 64, 32), 4)])
+def test_fewer_stages_predict_at_a_coarser_stride(widths, stride):
+    feats = [torch.randn(1, c, 64 // s, 128 // s) for c, s in zip(SKIP_CHANNELS, (2, 4, 8, 16, 32), strict=True)]
+    dec = UNetDecoder(widths)
+    assert dec.out_stride == stride and dec(feats).shape == (1, 1, 64, 128)
+
+
+@pytest.mark.parametrize("widths", [(), (96, 64, 32, 16, 8), (96, 0), (96, 2.5)])
+def test_bad_widths_are_refused(widths):
+    with pytest.raises(ValueError, match="decoder widths"):
+        UNetDecoder(widths)

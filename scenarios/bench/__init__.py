@@ -12,7 +12,7 @@ from sim.output_dir import json_output
 
 def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: str = "forest_seq1",
               seconds: float | None = None, speed_mps: float | None = None, label_process: bool = True,
-              methods: tuple[str, ...] | None = ("alter",)) -> int:
+              methods: tuple[str, ...] | None = ("alter",), recipe: str | None = None) -> int:
     """Run a benchmark, print its JSON and optionally write it to ``json_path``."""
     if what == "loop":
         from scenarios.bench.loop import bench_loop
@@ -21,7 +21,7 @@ def run_bench(what: str, json_path: Path | None, quick: bool = False, scenario: 
         if partial is not None:
             partial.parent.mkdir(parents=True, exist_ok=True)
         figures = bench_loop(scenario, seconds, quick=quick, speed_mps=speed_mps, partial=partial,
-                             label_process=label_process, methods=methods)
+                             label_process=label_process, methods=methods, recipe=recipe)
         if partial is not None:
             partial.unlink(missing_ok=True)
     elif what == "learn":

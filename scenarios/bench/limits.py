@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from alter.learner import torch_threads
-from alter.model.decoder import UNetDecoder
+from alter.model.decoder import DEFAULT_WIDTHS, UNetDecoder
 from alter.model.encoded import EncodedFrame
 from alter.model.encoder import SKIP_CHANNELS
 from alter.model.ensemble import Ensemble
@@ -36,7 +36,7 @@ def matmul_gflops(precision: str, threads: int, n: int = 1024, seconds: float = 
 
 
 def decoder_step(width: int, rows: int, frames: int, precision: str, threads: int,
-                 repeats: int = 3) -> dict[str, float]:
+                 repeats: int = 3, widths: tuple[int, ...] = DEFAULT_WIDTHS) -> dict[str, float]:
     """One step of the product's training cycle (``train_cycle``) for a fresh head on ``frames`` encoded
     frames of a ``width`` x ``rows`` model input (random features, the real shapes): its FLOPs as torch
     counts them, its seconds, and the GFLOP/s that makes."""
@@ -47,7 +47,7 @@ def decoder_step(width: int, rows: int, frames: int, precision: str, threads: in
     encoded = [EncodedFrame(float(i), [torch.randn(c, rows // s, width // s).to(dtype)
                                        for c, s in zip(SKIP_CHANNELS, STRIDES, strict=True)],
                             torch.zeros(SKIP_CHANNELS[-1]), torch.rand(rows, width) * 10) for i in range(frames)]
-    head = Ensemble().add(UNetDecoder())
+    head = Ensemble().add(UNetDecoder(widths))
     one = TrainConfig(steps_per_cycle=1, precision=precision)
     with torch_threads(threads):
         train_cycle(head, encoded, one)
@@ -94,14 +94,16 @@ def stage_limits(sc, measured: dict[str, float]) -> dict:
     precision = resolve_precision(sc.training.precision, torch.device("cpu"))
     threads, buffers = training_threads(), learner_config(sc).buffers
     batch = min(sc.training.batch_frames or buffers.train_frames, buffers.train_frames)  # a step's frames
-    step = decoder_step(model_in.width, model_in.rows, batch, precision, threads)
+    step = decoder_step(model_in.width, model_in.rows, batch, precision, threads,
+                        widths=tuple(sc.training.decoder_widths))
     peak = matmul_gflops(precision, threads)
     starts = max(1, len(sc.pretrained)) if sc.ablation_starts == "each" else 1  # at most a head per drive
     learners = sum(METHODS[m].trains_heads * (starts if METHODS[m].each_start else 1) for m in sc.methods)
     steps_per_s = learners * sc.training.steps_per_cycle / buffers.period_s
     out = {"training": {
         "precision": precision, "threads": threads, "learners_training": learners, "frames_per_step": batch,
-        "step_gflop": step["gflop"], "step_s_alone": step["s"], "step_gflop_per_s": step["gflop_per_s"],
+        "step_gflop": step["gflop"], "gflop_per_sim_s": round(steps_per_s * step["gflop"], 1),
+        "step_s_alone": step["s"], "step_gflop_per_s": step["gflop_per_s"],
         "matmul_gflop_per_s": round(peak, 1),
         "core_s_per_sim_s_measured": round(measured.get("training", 0.0), 3),
         "core_s_per_sim_s_at_step_speed": round(steps_per_s * step["s"] * threads, 3),

@@ -76,12 +76,12 @@ def _targets() -> list[tuple[object, str, str]]:
 
 
 def loop_scenario(name: str, seconds: float | None, speed_mps: float | None = None,
-                  methods: tuple[str, ...] | None = ("alter",)) -> Scenario:
+                  methods: tuple[str, ...] | None = ("alter",), recipe: str | None = None) -> Scenario:
     """The scenario with ``methods`` (None: the file's own); ``seconds`` longer than the file's stretches its
     evaluation windows and faults in proportion, and its route as far as the drive needs at ``speed_mps``
     (default the file's). A slower long drive keeps the world within MuJoCo's limit of 999 materials (one per
-    25 m terrain tile), which a route of over about 2 km exceeds."""
-    sc = load_scenario(name)
+    25 m terrain tile), which a route of over about 2 km exceeds. ``recipe``: a training recipe over the file's."""
+    sc = load_scenario(name, overrides=None if recipe is None else {"training": {"recipe": recipe}})
     raw = sc.model_dump(mode="json")
     if methods is not None:
         raw["methods"] = list(methods)
@@ -181,11 +181,11 @@ def cpu_figures(cpu_s: float, main_cpu_s: float, wall_s: float, sim_s: float, la
 
 def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, quick: bool = False,
                speed_mps: float | None = None, partial: Path | None = None, label_process: bool = True,
-               methods: tuple[str, ...] | None = ("alter",)) -> dict:
+               methods: tuple[str, ...] | None = ("alter",), recipe: str | None = None) -> dict:
     """All figures of ``bench loop``; ``quick`` runs the smoke scenario (for tests); ``partial`` receives
     the memory trace as it grows (removed when the run completes); ``label_process`` labels beside the loop
     (the faster way on 2 cores) rather than in it."""
-    sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps, methods)
+    sc = loop_scenario("smoke" if quick else scenario, seconds, speed_mps, methods, recipe)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
     if sc.pretrained:
         pretrained_heads(sc.pretrained, cache, runner.pretrain_config(sc), print, True, label_config_for(sc))
@@ -213,7 +213,9 @@ def bench_loop(scenario: str = DEFAULT_SCENARIO, seconds: float | None = None, q
         "scenario": sc.name, "methods": list(sc.methods), "image": f"{sc.camera.width}x{sc.camera.height}",
         "camera_hz": sc.camera.hz,
         "speed_mps": sc.speed_mps, "route_m": round(sum(s.length_m for s in sc.route)),
-        "steps_per_cycle": sc.training.steps_per_cycle, "sim_s": metrics["sim_s"],
+        "recipe": sc.training.recipe, "steps_per_cycle": sc.training.steps_per_cycle,
+        "batch_frames": sc.training.batch_frames, "decoder_widths": sc.training.decoder_widths,
+        "sim_s": metrics["sim_s"],
         "realtime_factor": round(metrics["sim_s"] / loop_s, 3),
         "realtime_factor_with_setup": round(metrics["sim_s"] / (loop_s + setup_s), 3),
         "loop_wall_s": round(loop_s, 1), "setup_s": round(setup_s, 1), "run_wall_s": round(total_s, 1),
