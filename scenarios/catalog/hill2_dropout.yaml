@@ -15,4 +15,5 @@ faults:
 evaluation:
   - {start_s: 0, end_s: 135}
 pretrained: [forest_seq1, hill_seq1]
+supervised_from: [desert_seq1, snow_seq1, wetland_seq1]
 methods: [alter, alter_no_ms, alter_no_adapt, lidar_only, adaptive_svm, offline_supervised, ssl_labels]
