@@ -89,6 +89,14 @@ class Timeline:
     source: dict[str, list[str]] = field(default_factory=dict)
 
 
+BRIEF = ("miou_10", "miou_h", "lidar_fallback_fraction", "frames")
+"""The figures kept of a part of a run (a fault's phase, an evaluation window)."""
+
+
+def _brief(scorer: Scorer) -> dict:
+    return average_starts({m: {k: v for k, v in s.items() if k in BRIEF} for m, s in scorer.summary().items()})
+
+
 class RunScoring:
     """Scores frames as they come (and the labels when they arrive), keeps the timeline and samples."""
 
@@ -110,6 +118,9 @@ class RunScoring:
         self.fault_scores = [{"during": Scorer(handed, shadows=shadows), "after_15s": Scorer(handed, shadows=shadows)}
                              for _ in sc.faults]
         self.rest = Scorer(handed, shadows=shadows)
+        self.windows = [Scorer(list(sc.methods), shadows=shadows) for _ in sc.evaluation] if len(sc.evaluation) > 1 \
+            else []
+        """Each evaluation window scored on its own, where there are several."""
 
     def _sample_times(self, n: int) -> list[float]:
         w = self.sc.evaluation
@@ -137,8 +148,9 @@ class RunScoring:
         self._score_fault_phases(f, t, filled)
         if not self.evaluated(t):
             return
-        self.scorer.add(f.truth, {m: p.cost for m, p in f.predictions.items()}, in_f15,
-                        {m: p.source for m, p in f.predictions.items()}, filled)
+        costs, sources = {m: p.cost for m, p in f.predictions.items()}, {m: p.source for m, p in f.predictions.items()}
+        self.scorer.add(f.truth, costs, in_f15, sources, filled)
+        self._score_window(t, f.truth, costs, in_f15, sources, filled)
         rows = next(iter(f.predictions.values())).cost.shape[0] if f.predictions else f.truth.traversability.shape[0]
         keep = self.sample_times and abs(t - self.sample_times[0]) < 0.5 / self.sc.camera.hz + 1e-9
         if keep:
@@ -149,6 +161,13 @@ class RunScoring:
                                  "miou": {m: v[-1] for m, v in tl.miou.items()}})
         if self.label_methods:
             self.pending[t] = (f.truth, in_f15)
+
+    def _score_window(self, t: float, truth, costs: dict, in_f15: bool, sources: dict | None = None,
+                      filled: dict | None = None) -> None:
+        """A frame scored again in the evaluation window it lies in (where there are several)."""
+        for w, scorer in zip(self.sc.evaluation, self.windows, strict=False):
+            if w.start_s <= t < w.end_s:
+                scorer.add(truth, costs, in_f15, sources, filled)
 
     def _score_fault_phases(self, f: FrameRecord, t: float, filled: dict) -> None:
         """Every frame during a fault or in the 15 s after it; evaluated frames clear of all faults: rest."""
@@ -165,15 +184,16 @@ class RunScoring:
             self.rest.add(f.truth, costs, False, sources, filled)
 
     def fault_summary(self) -> dict:
-        keep = ("miou_10", "miou_h", "lidar_fallback_fraction", "frames")
-
-        def brief(scorer: Scorer) -> dict:
-            return {m: {k: v for k, v in s.items() if k in keep} for m, s in scorer.summary().items()}
-
-        return {"windows": [{**f.spec(), **{ph: average_starts(brief(sc)) for ph, sc in scores.items()},
+        return {"windows": [{**f.spec(), **{ph: _brief(sc) for ph, sc in scores.items()},
                              "switches": self.switches(f.start_s, f.end_s)}
                             for f, scores in zip(self.sc.faults, self.fault_scores, strict=True)],
-                "rest": average_starts(brief(self.rest))}
+                "rest": _brief(self.rest)}
+
+    def window_summary(self) -> dict[str, list[dict]]:
+        """Per method, each evaluation window's figures (empty with one window: the run's own are its)."""
+        briefs = [_brief(scorer) for scorer in self.windows]
+        return {m: [{"start_s": w.start_s, "end_s": w.end_s, **b.get(m, {})}
+                    for w, b in zip(self.sc.evaluation, briefs, strict=True)] for m in (briefs[0] if briefs else {})}
 
     def switches(self, start_s: float, end_s: float) -> dict[str, dict]:
         """Per ALTER-family method: the camera frame of the fault (1 = its first) that LiDAR first served
@@ -195,7 +215,9 @@ class RunScoring:
             truth = self.pending.pop(image.t, None)
             if truth is None:
                 continue
-            self.scorer.add(truth[0], dict.fromkeys(self.label_methods, label.cost), truth[1])
+            costs = dict.fromkeys(self.label_methods, label.cost)
+            self.scorer.add(truth[0], costs, truth[1])
+            self._score_window(image.t, truth[0], costs, truth[1])
             for s in self.samples:
                 if s["t"] == image.t:
                     s["costs"].update(dict.fromkeys(self.label_methods, label.cost))
@@ -252,6 +274,8 @@ def run_scenario(sc: Scenario, out_dir: Path, scenario_file: str = "", progress:
                "code": code_fingerprint(RUN_CODE)[:16], "methods": average_starts(scoring.scorer.summary())}
     if sc.faults:
         metrics["faults"] = scoring.fault_summary()
+    for m, windows in scoring.window_summary().items():
+        metrics["methods"][m]["windows"] = windows
     for m, t in scoring.first_head.items():
         metrics["methods"][m]["time_to_first_usable_head_s"] = None if t is None else round(t, 2)
     for m in ALTER_FAMILY:

@@ -78,6 +78,23 @@ def _recorded_failures(out: Path, runs: list[RunSpec], result: SweepResult) -> d
     return got
 
 
+def _robustness(spec: SweepSpec, runs: list[RunSpec], metrics: dict, out: Path) -> str:
+    """The robustness sections (one per named evaluation window, or one over the whole evaluation), their heat
+    maps and ``robustness.json``."""
+    windows = spec.robustness.windows or {"": None}
+    text, scored = "", {}
+    for name, index in windows.items():
+        s = robustness_scores(spec, runs, metrics, index)
+        where = "" if index is None else f"{name} (evaluation window {index})"
+        png = f"robustness{'-' + name if name else ''}.png"
+        heat_map(s, out / png, where)
+        text += "\n" + robustness_markdown(spec, s, where) + f"\n![robustness]({png})\n"
+        scored[name] = s
+    body = scored[""] if "" in scored else {"windows": scored}
+    (out / "robustness.json").write_text(json.dumps({JSON_KEY: "alter-sim", **body}, indent=1) + "\n")
+    return text
+
+
 def write_outputs(spec: SweepSpec, runs: list[RunSpec], out: Path, failed: dict[str, str],
                   wall_s: float | None) -> Path:
     metrics = finished(runs, out)
@@ -87,10 +104,7 @@ def write_outputs(spec: SweepSpec, runs: list[RunSpec], out: Path, failed: dict[
         plots = parameter_plots(spec, agg, out / "plots")
         text += "\n" + "\n".join(f"![{p.stem}](plots/{p.name})" for p in plots) + "\n"
     if spec.robustness is not None and metrics:
-        s = robustness_scores(spec, runs, metrics)
-        heat_map(s, out / "robustness.png")
-        text += "\n" + robustness_markdown(spec, s) + "\n![robustness](robustness.png)\n"
-        (out / "robustness.json").write_text(json.dumps({JSON_KEY: "alter-sim", **s}, indent=1) + "\n")
+        text += _robustness(spec, runs, metrics, out)
     (out / "sweep.md").write_text(text)
     (out / "results.json").write_text(results_json(spec, agg, len(runs), failed))
     mark(out)

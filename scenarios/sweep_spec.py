@@ -11,7 +11,7 @@ import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -38,6 +38,10 @@ class Robustness(Strict):
     relative_to: str = Field("lidar_only", min_length=1, max_length=100)
     levels: dict[str, float] = Field(default_factory=dict, max_length=20)
     """Names of the severities (e.g. light: 0.33), for the tables; a severity without a name is shown as its value."""
+    windows: dict[Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,40}$")], Annotated[int, Field(ge=0, le=999)]] = \
+        Field(default_factory=dict, max_length=8)
+    """Score each named evaluation window of the runs apart (e.g. during: 0, after: 1: a fault's window and the
+    drive after it); none: the whole evaluation."""
 
 
 class SweepSpec(Strict):
@@ -202,19 +206,20 @@ def expand(spec: SweepSpec, origin: str) -> list[RunSpec]:
     seeds = sorted({x for s in stems for x in spec.seed_list(s)})
     with read_budget():
         raws = {name: _raw(name, origin) for name in spec.scenarios}
+    windows = 1 + max(spec.robustness.windows.values()) if spec.robustness and spec.robustness.windows else 0
     for seed in seeds:
         for name in spec.scenarios:
             if seed not in spec.seed_list(Path(name).stem):
                 continue
             base = merged(raws[name], spec.set)
             if spec.reference is not None:
-                runs.append(_run(name, seed, (), merged(base, spec.reference), origin, reference=True))
+                runs.append(_run(name, seed, (), merged(base, spec.reference), origin, True, windows))
             for combo in grid:
                 values = tuple(zip(spec.parameters, combo, strict=True))
                 raw = copy.deepcopy(base)
                 for p, v in values:
                     set_path(raw, p, v, f"{origin}: {name}")
-                runs.append(_run(name, seed, values, raw, origin))
+                runs.append(_run(name, seed, values, raw, origin, windows=windows))
     return runs
 
 
@@ -227,14 +232,19 @@ def _raw(name: str, origin: str) -> dict:
         raise SweepError(f"{origin}: scenarios: {exc}") from None
 
 
-def _run(name: str, seed: int, values: tuple, raw: dict, origin: str, reference: bool = False) -> RunSpec:
+def _run(name: str, seed: int, values: tuple, raw: dict, origin: str, reference: bool = False,
+         windows: int = 0) -> RunSpec:
+    """One run, its scenario validated (with at least ``windows`` evaluation windows)."""
     overrides = {k: v for k, v in raw.items() if k != "seed"}
     rid = run_id(Path(name).stem, seed, values, reference)
+    said = ", ".join(f"{p}={v}" for p, v in values) or ("the reference" if reference else "the fields set")
     try:
-        load_scenario(name, seed=seed, overrides=overrides)
+        sc = load_scenario(name, seed=seed, overrides=overrides)
     except ScenarioError as exc:
-        said = ", ".join(f"{p}={v}" for p, v in values) or ("the reference" if reference else "the fields set")
         raise SweepError(f"{origin}: run {rid} ({said}): {exc}") from None
+    if len(sc.evaluation) < windows:
+        raise SweepError(f"{origin}: run {rid} ({said}): robustness.windows: names evaluation window {windows - 1}, "
+                         f"but the scenario has {len(sc.evaluation)}")
     return RunSpec(name, seed, values, overrides, rid, reference)
 
 

@@ -41,3 +41,36 @@ def test_resilience_and_corruption_error_follow_their_definitions(tmp_path):
     text = markdown(SPEC, s)
     assert "| ALTER | 0.625 | 1.000 | 0.812 |" in text and "light (0.5)" in text
     assert heat_map(s, tmp_path / "rr.png").stat().st_size > 5_000
+
+
+def test_each_named_window_is_scored_apart_with_the_gain_of_adaptation():
+    """Scored in one evaluation window, the figures are that window's; the gain is ALTER minus the same heads
+    unadapted, averaged over the severities."""
+    spec = SweepSpec.model_validate({**SPEC.model_dump(), "robustness": {
+        **SPEC.robustness.model_dump(), "windows": {"during": 0, "after": 1}}})
+
+    def windowed(during: tuple[float, float], after: tuple[float, float]) -> dict:
+        return {"scenario": {"methods": ["alter", "alter_no_adapt"]}, "methods": {
+            m: {"miou_h": 0.0, "windows": [{"miou_h": during[i]}, {"miou_h": after[i]}]}
+            for i, m in enumerate(("alter", "alter_no_adapt"))}}
+
+    runs = [_run("a"), _run("a", "mud", 0.5), _run("a", "mud", 1.0)]
+    got = {runs[0].run_id: windowed((0.8, 0.6), (0.9, 0.6)), runs[1].run_id: windowed((0.4, 0.5), (0.6, 0.6)),
+           runs[2].run_id: windowed((0.2, 0.3), (0.5, 0.5))}
+    after = scores(spec, runs, got, window=1)
+    assert after["resilience"]["alter"]["mud"] == pytest.approx((0.6 + 0.5) / 2 / 0.9)
+    assert after["gain"] == {"mud": pytest.approx(0.0)} and after["gain_clean"] == pytest.approx(0.3)
+    assert scores(spec, runs, got, window=0)["gain"]["mud"] == pytest.approx(-0.1)
+    assert "### Adaptation's gain" in markdown(spec, after, "after (evaluation window 1)")
+
+
+def test_a_window_the_scenarios_lack_is_refused_before_running():
+    from scenarios.sweep_spec import SweepError, expand
+
+    spec = SweepSpec.model_validate({
+        "name": "r", "scenarios": ["ci_robust_forest"], "reference": {"faults": []},
+        "set": {"faults": [{"type": "mud", "start_s": 6, "end_s": 20}]},
+        "parameters": {"faults.0.type": ["mud"], "faults.0.severity": [1.0]},
+        "robustness": {"kind": "faults.0.type", "severity": "faults.0.severity", "windows": {"after": 1}}})
+    with pytest.raises(SweepError, match="robustness.windows: names evaluation window 1, but the scenario has 1"):
+        expand(spec, "r.yaml")

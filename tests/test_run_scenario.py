@@ -84,7 +84,8 @@ ALL_FAULTS = [("frozen_frame", 2, 4), ("mud", 4, 6), ("heavy_noise", 6, 8), ("gl
 
 
 def test_every_fault_in_one_run_crashes_nothing(tmp_path):
-    raw = dict(TINY, name="all_faults", duration_s=18, evaluation=[{"start_s": 2, "end_s": 18}],
+    raw = dict(TINY, name="all_faults", duration_s=18,
+               evaluation=[{"start_s": 2, "end_s": 10}, {"start_s": 10, "end_s": 18}],
                faults=[{"type": k, "start_s": a, "end_s": b, "severity": 0.7} for k, a, b in ALL_FAULTS])
     path = tmp_path / "all.yaml"
     path.write_text(yaml.safe_dump(raw))
@@ -94,6 +95,8 @@ def test_every_fault_in_one_run_crashes_nothing(tmp_path):
     assert len(metrics["faults"]["windows"]) == len(ALL_FAULTS)
     for name, m in metrics["methods"].items():
         assert m["frames"] > 10 and m["miou_h"] is not None and 0 <= m["miou_h"] <= 1, name
+        assert [w["start_s"] for w in m["windows"]] == [2, 10], name
+        assert sum(w["frames"] for w in m["windows"]) == m["frames"], name
 
 
 def test_switches_count_frames_into_the_fault_and_seconds_after_it():
