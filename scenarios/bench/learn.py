@@ -106,11 +106,39 @@ def _speeds(quick: bool) -> dict:
             "infer_note": "a new frame: encoder, head selection over the 10-frame window, decoder"}
 
 
+def recipe_costs(precision: str, quick: bool = False) -> dict:
+    """Per bundled training recipe, one learner's training arithmetic at 512x384: a step's GFLOP and seconds
+    (``decoder_step``: the real shapes, on the training's threads) and what its steps cost per simulated second,
+    against the paper's recipe."""
+    from alter.learner import training_threads
+    from scenarios.bench.limits import decoder_step
+    from scenarios.schema import Training
+    from scenarios.training_recipe import bundled_recipes
+
+    model_in, threads, out = ModelInput(), training_threads(), {}
+    for name in ["paper"] + [r for r in bundled_recipes() if r != "paper"]:
+        t = Training.model_validate({"recipe": name})
+        frames = min(t.batch_frames or 10, 10)
+        step = decoder_step(model_in.width, model_in.rows, frames, precision, threads, repeats=2 if quick else 5,
+                            widths=tuple(t.decoder_widths))
+        per_sim_s = t.steps_per_cycle / 10.0
+        out[name] = {"frames_per_step": frames, "decoder_widths": t.decoder_widths,
+                     "steps_per_cycle": t.steps_per_cycle, "step_gflop": step["gflop"], "step_s": step["s"],
+                     "gflop_per_sim_s": round(per_sim_s * step["gflop"], 1),
+                     "train_s_per_sim_s": round(per_sim_s * step["s"], 3)}
+    for r in out.values():
+        r["arithmetic_vs_paper"] = round(r["gflop_per_sim_s"] / out["paper"]["gflop_per_sim_s"], 3)
+        r["time_vs_paper"] = round(r["train_s_per_sim_s"] / out["paper"]["train_s_per_sim_s"], 3)
+    return {"threads": threads, "precision": precision, "by_recipe": out,
+            "note": "one learner, 10 s cycles; a step on random features of the real shapes (train_cycle)"}
+
+
 def bench_learn(quick: bool = False) -> dict:
     """All figures of ``bench learn``; ``quick`` skips the adaptation drives."""
     torch.manual_seed(0)
     figures = {"machine": platform.machine(), "torch_threads": torch.get_num_threads()}
     figures.update(_speeds(quick))
+    figures["recipes"] = recipe_costs(figures["precision"], quick)
     if not quick:
         figures["adaptation"] = [adaptation_gain("hill", "forest"), adaptation_gain("forest", "hill")]
         figures["adaptation_note"] = ("pretrained 35 s on the other biome, 60 s driven, scored from 45 s; "
