@@ -5,8 +5,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 APT_PACKAGES := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libusb-1.0-0
-# two pytest workers, one test module at a time each: one process alone keeps ~1.2 of 2 cores busy
-PYTEST_WORKERS ?= -n 2 --dist loadscope
+# two pytest workers, one test module at a time each: one process alone keeps ~1.2 of 2 cores busy; the 25
+# slowest tests listed at the end
+PYTEST_WORKERS ?= -n 2 --dist loadscope --durations=25
 export MUJOCO_GL ?= osmesa
 export PYOPENGL_PLATFORM ?= osmesa
 

@@ -139,10 +139,17 @@ def _labelled_frames(s: Scenario, labels: AlterLabelConfig, truth: bool, log: Ca
     return frames if truth else [(im, lab.cost) for im, lab in drive_labels]
 
 
-def supervised_heads(sc: Scenario, cache: FrameCache) -> list[Head]:
-    """The offline supervised baseline's one head: the run's network trained on the truth of the scenario's
-    ``truth_sources`` drives with its pretraining recipe, model selection off (one head for all of them)."""
+def supervised_config(sc: Scenario) -> LearnerConfig:
+    """The offline supervised baseline's training: the run's pretraining recipe, model selection off (one head
+    for all of its drives)."""
     from scenarios.runner import pretrain_config  # the runner imports this module
 
-    config = dataclasses.replace(pretrain_config(sc), model_selection=False)
-    return pretrained_heads(sc.truth_sources, cache, config, labels=label_config_for(sc), truth=True)
+    return dataclasses.replace(pretrain_config(sc), model_selection=False)
+
+
+def supervised_heads(sc: Scenario, cache: FrameCache, log: Callable[[str], None] = print,
+                     show_progress: bool = True) -> list[Head]:
+    """The offline supervised baseline's one head: the run's network trained on the truth of the scenario's
+    ``truth_sources`` drives (``supervised_config``)."""
+    return pretrained_heads(sc.truth_sources, cache, supervised_config(sc), log, show_progress,
+                            labels=label_config_for(sc), truth=True)

@@ -38,25 +38,28 @@ def missing_runs(runs: list[RunSpec], out: Path) -> list[RunSpec]:
     return [r for r in runs if not (run_dir(out, r) / "metrics.json").is_file()]
 
 
-def heads_key(run: RunSpec) -> tuple | None:
-    """What makes two runs' pretrained heads the same (scenarios, seed, thresholds, input, training, labels);
-    None for a run from a fresh head."""
+def heads_keys(run: RunSpec) -> list[tuple]:
+    """What makes two runs' prebuilt heads the same (kind, scenarios, seed, thresholds, input, training,
+    labels), for each set the run needs: its pretrained heads (none from a fresh head) and the offline
+    supervised baseline's (where it runs)."""
     sc = load_run(run)
-    if not sc.pretrained:
-        return None
-    return (tuple(sc.pretrained), sc.seed, sc.selection.cd_new, sc.selection.cd_lidar, sc.camera.width,
-            sc.camera.height, sc.training.model_dump_json(), sc.labels.model_dump_json())
+    same = (sc.seed, sc.selection.cd_new, sc.selection.cd_lidar, sc.camera.width, sc.camera.height,
+            sc.training.model_dump_json(), sc.labels.model_dump_json())
+    keys = [("labels", tuple(sc.pretrained), *same)] if sc.pretrained else []
+    if "offline_supervised" in sc.methods and sc.truth_sources:
+        keys.append(("truth", tuple(sc.truth_sources), *same))
+    return keys
 
 
 def heads_jobs(runs: list[RunSpec], threads: int, cwd: str) -> dict[tuple, Job]:
-    """One job per distinct set of pretrained heads the runs need."""
+    """One job per distinct set of prebuilt heads the runs need."""
     wanted: dict[tuple, RunSpec] = {}
     for r in runs:
-        key = heads_key(r)
-        if key is not None:
+        for key in heads_keys(r):
             wanted.setdefault(key, r)
-    return {k: Job(f"heads {'+'.join(Path(n).stem for n in k[0])} (seed {k[1]})", heads_job,
-                   (list(k[0]), r.scenario, r.seed, r.overrides, threads, cwd), cpus=threads)
+    return {k: Job(f"{'truth-trained ' if k[0] == 'truth' else ''}heads {'+'.join(Path(n).stem for n in k[1])} "
+                   f"(seed {k[2]})", heads_job,
+                   (list(k[1]), r.scenario, r.seed, r.overrides, threads, cwd, k[0] == "truth"), cpus=threads)
             for k, r in wanted.items()}
 
 
@@ -68,7 +71,7 @@ def execute(runs: list[RunSpec], out: Path, backend, threads: int, log: Callable
     todo = missing_runs(runs, out)
     if not todo:
         return result
-    keys = {r.run_id: heads_key(r) for r in todo}
+    keys = {r.run_id: heads_keys(r) for r in todo}
     shared: dict[tuple, object] = {}
     broken: dict[tuple, str] = {}
     heads = heads_jobs(todo, threads, cwd)
@@ -81,13 +84,14 @@ def execute(runs: list[RunSpec], out: Path, backend, threads: int, log: Callable
             log(f"sweep: pretrained {job.key} FAILED: {outcome.error.splitlines()[0]}")
             broken[by_job[id(job)]] = f"its pretrained {job.key} failed: {outcome.error}"
     for r in todo:
-        if keys[r.run_id] in broken:
-            _settle(out, r, Outcome("error", error=broken[keys[r.run_id]]), 1, result)
-    todo = [r for r in todo if keys[r.run_id] not in broken]
+        failed = [broken[k] for k in keys[r.run_id] if k in broken]
+        if failed:
+            _settle(out, r, Outcome("error", error=failed[0]), 1, result)
+    todo = [r for r in todo if not any(k in broken for k in keys[r.run_id])]
     by_key = {r.run_id: r for r in todo}
     jobs = [Job(r.run_id, run_job, (r.scenario, r.seed, r.overrides, threads,
                                     str(run_dir(out, r)) if backend.shared_files else None,
-                                    [shared[keys[r.run_id]]] if keys[r.run_id] is not None else [], cwd),
+                                    [shared[k] for k in keys[r.run_id]], cwd),
                 cpus=threads) for r in todo]
     again: list[Job] = []
     say, settled = (tqdm.write if progress else log), 0

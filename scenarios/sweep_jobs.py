@@ -26,21 +26,22 @@ def _prepare(threads: int, cwd: str | None) -> None:
 
 
 def heads_job(names: list[str], like: str, seed: int, overrides: dict | None, threads: int,
-              cwd: str | None = None) -> dict[str, bytes]:
+              cwd: str | None = None, truth: bool = False) -> dict[str, bytes]:
     """Build (or find in this machine's cache) the heads pretrained on ``names`` with the settings of run
-    ``like``; returns the cache file by name, for the sweep to hand to runs on other machines."""
+    ``like`` (with ``truth``: the offline supervised baseline's, on their truth); returns the cache file by
+    name, for the sweep to hand to runs on other machines."""
     _prepare(threads, cwd)
     from alter.model.encoder import FrozenEncoder
     from alter.model.frame_cache import FrameCache, ModelInput
-    from scenarios.pretrained import heads_file, pretrained_heads
+    from scenarios.pretrained import heads_file, pretrained_heads, supervised_config
     from scenarios.runner import pretrain_config
     from scenarios.world_setup import label_config_for
 
     sc = load_scenario(like, seed=seed, overrides=overrides)
     cache = FrameCache(FrozenEncoder(), ModelInput(sc.camera.width, sc.camera.height), precision=sc.training.precision)
-    config, labels = pretrain_config(sc), label_config_for(sc)
-    pretrained_heads(list(names), cache, config, lambda s: None, False, labels)
-    path = heads_file(list(names), cache, config, labels)
+    config, labels = (supervised_config(sc) if truth else pretrain_config(sc)), label_config_for(sc)
+    pretrained_heads(list(names), cache, config, lambda s: None, False, labels, truth)
+    path = heads_file(list(names), cache, config, labels, truth)
     return {path.name: path.read_bytes()}
 
 

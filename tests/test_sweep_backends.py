@@ -202,3 +202,18 @@ def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     assert (tmp_path / "out" / "runs" / "tiny_hill-seed0" / "metrics.json").is_file()
     text = (tmp_path / "out" / "sweep.md").read_text()
     assert "## Failed runs" in text and "doomed-seed0" in text and "1 of 2 runs finished, 1 failed" in text
+
+
+def test_a_sweep_builds_each_set_of_heads_once_the_truth_trained_ones_too():
+    """Table scenarios that share their pretraining and their offline baseline's drives share both sets of
+    heads: one job each, whichever scenario asks first."""
+    from scenarios.sweep_exec import heads_jobs, heads_keys
+    from scenarios.sweep_spec import RunSpec
+
+    runs = [RunSpec(name, 0, (), {}, f"{name}-seed0") for name in ("forest2_to_hill2", "hill2_to_forest2")]
+    keys = [heads_keys(r) for r in runs]
+    assert [k[0] for k in keys[0]] == ["labels", "truth"] and keys[0] == keys[1]
+    assert keys[0][1][1] == ("desert_seq1", "snow_seq1", "wetland_seq1")
+    jobs = heads_jobs(runs, 1, ".")
+    assert sorted(j.key for j in jobs.values()) == [
+        "heads forest_seq1+hill_seq1 (seed 0)", "truth-trained heads desert_seq1+snow_seq1+wetland_seq1 (seed 0)"]
