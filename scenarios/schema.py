@@ -10,8 +10,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from alter.config import CostConfig, LabelConfig
-from alter.model.decoder import DEFAULT_WIDTHS
-from alter.model.frame_cache import ModelInput
+from alter.model.shape import DEFAULT_WIDTHS, ModelInput
 from scenarios.methods import DEFAULT_METHODS
 from scenarios.methods import METHODS as METHOD_TABLE
 from scenarios.selection_profile import load_profile

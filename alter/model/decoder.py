@@ -14,9 +14,9 @@ import torch.nn.functional as F
 from torch import nn
 
 from alter.model.encoder import SKIP_CHANNELS
+from alter.model.shape import DEFAULT_WIDTHS
 
-DEFAULT_WIDTHS = (96, 64, 32, 16)
-"""Channels after the stride-16, 8, 4 and 2 stages; fewer entries drop the finest stages."""
+__all__ = ["DEFAULT_WIDTHS", "SkipStage", "UNetDecoder", "check_widths"]
 
 
 class SkipStage(nn.Sequential):
