@@ -248,14 +248,14 @@ def _tables(args: argparse.Namespace) -> int:
     earlier = Path(args.compare) if args.compare is not None else None
     if earlier is not None and not earlier.is_file():
         raise ValueError(f"--compare {earlier}: no such tables.json")
-    from scenarios.tables import ENSEMBLE_TABLE, TABLES, Sweep, resume_sweep, run_tables, table_scenarios
+    from scenarios.tables import Sweep, chosen_tables, resume_sweep, run_tables, table_scenarios
 
     if args.profile is not None:
         from scenarios.selection_profile import load_profile
 
         load_profile(args.profile)  # a bad name fails before anything runs
     _recipe_flag(args.recipe)
-    tables = {**TABLES, **ENSEMBLE_TABLE} if args.ensemble else TABLES
+    tables = chosen_tables(args.ensemble, args.sequences)
     unknown = sorted(set(dict(args.seeds_of)) - {Path(n).stem for n in table_scenarios(tables)})
     if unknown:
         raise ValueError(f"--seeds-of {', '.join(unknown)}: not a scenario of these tables")

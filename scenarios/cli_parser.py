@@ -145,6 +145,8 @@ def _add_tables(sub) -> None:
                     help="run nothing: write the tables of the runs in --out so far (a sweep under way)")
     tb.add_argument("--ensemble", action="store_true",
                     help="add the model-selection scenarios' table (out and back, a new biome, fog)")
+    tb.add_argument("--sequences", action="store_true",
+                    help="add the table of a biome's sequence 2 from a head pretrained on its sequence 1")
     _backend_flags(tb)
     tb.set_defaults(handler="tables")
 

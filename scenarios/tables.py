@@ -33,6 +33,16 @@ ENSEMBLE_TABLE = {
         (("forest_hill_forest", "forest_desert_forest", "forest2_fog"), ("miou_h", "miou_h_f15", "miou_h_after_f15")),
 }
 """``--ensemble``: the catalog's model-selection scenarios, beside the paper's three."""
+SEQUENCE_TABLE = {
+    "Adaptation within a biome: sequence 2 from a head pretrained on sequence 1 (not in the paper)":
+        (("forest2_from_forest1", "hill2_from_hill1"), ("miou_h", "miou_h_f15", "miou_h_after_f15")),
+}
+"""``--sequences``: what online training adds on a biome's other sequence (its own light, season and objects)."""
+
+
+def chosen_tables(ensemble: bool = False, sequences: bool = False) -> dict:
+    """The paper's three tables, with the ensemble's and the sequences' where asked for."""
+    return {**TABLES, **(ENSEMBLE_TABLE if ensemble else {}), **(SEQUENCE_TABLE if sequences else {})}
 METRIC_NAMES = {"miou_10": "mIoU-10", "miou_h": "mIoU-H", "miou_10_f15": "mIoU-10 F15", "miou_h_f15": "mIoU-H F15",
                 "miou_h_after_f15": "mIoU-H after F15", "lidar_fallback_fraction": "LiDAR share"}
 UNRANKED = ("lidar_fallback_fraction",)

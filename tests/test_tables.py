@@ -183,3 +183,14 @@ def test_the_all_column_averages_each_seed_over_the_scenarios_that_have_it(tmp_p
     data = json.loads((tmp_path / "tables.json").read_text())["Two"]["lidar_only"]
     assert data["all.miou_h"] == pytest.approx([0.3, 0.7])  # seed 2 has no run of b: not in the mean
     assert "| all mIoU-H |" in (tmp_path / "tables.md").read_text()
+
+
+def test_the_optional_tables_add_their_scenarios_to_the_paper_three():
+    from scenarios.schema import load_scenario
+    from scenarios.tables import TABLES, chosen_tables, table_scenarios
+
+    assert chosen_tables() == TABLES
+    both = table_scenarios(chosen_tables(ensemble=True, sequences=True))
+    assert {"forest2_from_forest1", "hill2_from_hill1", "forest_hill_forest"} <= set(both)
+    for name in both:
+        load_scenario(name)
