@@ -8,6 +8,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,8 +51,8 @@ class SweepSpec(Strict):
     scenarios: list[str] = Field(min_length=1, max_length=1000)
     seeds: int | list[int] = 1
     """How many seeds (0 .. N-1), or which."""
-    seeds_of: dict[str, int] = Field(default_factory=dict)
-    """Another seed count for the named scenarios (file stems)."""
+    seeds_of: dict[str, Annotated[int, Field(ge=1, le=1000)]] = Field(default_factory=dict, max_length=1000)
+    """Another seed count (1-1000) for the named scenarios (file stems)."""
     set: dict[str, Any] = Field(default_factory=dict)
     """Fields laid over every run's scenario before the parameters (mappings merged key by key)."""
     parameters: dict[str, list[Any]] = Field(default_factory=dict, max_length=8)
@@ -197,11 +198,11 @@ def expand(spec: SweepSpec, origin: str) -> list[RunSpec]:
     unknown = sorted(set(spec.seeds_of) - set(stems))
     if unknown:
         raise SweepError(f"{origin}: seeds_of: {unknown[0]} is not one of the scenarios")
-    grid = list(itertools.product(*spec.parameters.values()))
-    per_seed = len(grid) + (spec.reference is not None)
-    total = sum(len(spec.seed_list(s)) for s in stems) * per_seed
+    per_seed = math.prod(len(v) for v in spec.parameters.values()) + (spec.reference is not None)
+    total = sum(len(spec.seed_list(s)) for s in stems) * per_seed  # counted from the lists' lengths, built after
     if total > MAX_RUNS:
         raise SweepError(f"{origin}: {total} runs; at most {MAX_RUNS} (split the sweep)")
+    grid = list(itertools.product(*spec.parameters.values()))
     runs: list[RunSpec] = []
     seeds = sorted({x for s in stems for x in spec.seed_list(s)})
     with read_budget():

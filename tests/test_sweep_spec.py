@@ -65,6 +65,8 @@ def test_set_reaches_nested_fields_and_refuses_paths_that_lead_nowhere():
     ({"parameters": {"selection.cd_new": []}}, "no values"),
     ({"seeds": 0}, "seeds: a count from 1 to 1000"),
     ({"seeds_of": {"nope": 2}}, "seeds_of: nope is not one of the scenarios"),
+    ({"seeds_of": {"tiny_a": 10**9}}, "seeds_of.tiny_a: Input should be less than or equal to 1000"),
+    ({"parameters": {f"labels.p{i}": list(range(100)) for i in range(8)}}, "0000000000000000 runs; at most 10000"),
     ({"cpus_per_run": 0}, "cpus_per_run"),
     ({"robustness": {"kind": "faults.0.type", "severity": "faults.0.severity"}}, "robustness.kind"),
     ({"frobnicate": 1}, "frobnicate"),
