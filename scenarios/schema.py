@@ -329,7 +329,8 @@ class Scenario(Strict):
         """The world the route lays must fit the limits (sim/world/limits.py), checked before it is built."""
         route = RouteSpec(segments=tuple(Segment(s.biome, s.length_m) for s in self.route))
         try:
-            check_world_size(route, TerrainSpec(), self.world_seed, {s.biome: load_biome(s.biome) for s in self.route})
+            check_world_size(route, TerrainSpec(), self.world_seed, {s.biome: load_biome(s.biome) for s in self.route},
+                             shared=True)
         except WorldSizeError as exc:
             raise ValueError(str(exc)) from None
         return self

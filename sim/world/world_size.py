@@ -5,6 +5,7 @@ grid counted, then checked against ``sim/world/limits.py``. ``World`` runs this 
 from __future__ import annotations
 
 import hashlib
+from functools import lru_cache
 
 import numpy as np
 
@@ -38,15 +39,27 @@ def world_trail(route: RouteSpec, seed: int) -> Trail:
     return build_trail(route, np.random.default_rng(world_seeds(seed)[0]))
 
 
+@lru_cache(maxsize=64)
+def _shared_trail_and_grid(route: RouteSpec, terrain: TerrainSpec, seed: int) -> tuple[Trail, TileGrid]:
+    """The trail and grid of a route, kept for checks that only read them (a sweep validates every run of one
+    route: 0.1 s each)."""
+    trail = world_trail(route, seed)
+    return trail, tile_grid(trail.xy, terrain)
+
+
 def check_world_size(route: RouteSpec, terrain: TerrainSpec, seed: int, biomes: dict, rendered: bool = True,
-                     what: str = "route") -> tuple[Trail, TileGrid]:
+                     what: str = "route", shared: bool = False) -> tuple[Trail, TileGrid]:
     """The world's trail and tile grid, after checking that the world fits every limit (``biomes``: name ->
     Biome of each segment; ``rendered``: a camera will draw it, so MuJoCo's material limit applies too);
-    raises WorldSizeError naming ``what`` otherwise."""
+    raises WorldSizeError naming ``what`` otherwise. ``shared``: the trail and grid may be ones returned before
+    (the caller only checks, and must not change them)."""
     length = check_route_length((seg.length_m for seg in route.segments), what)
     check_biome_count(len(biomes), what)
-    trail = world_trail(route, seed)
-    grid = tile_grid(trail.xy, terrain)
+    if shared:
+        trail, grid = _shared_trail_and_grid(route, terrain, seed)
+    else:
+        trail = world_trail(route, seed)
+        grid = tile_grid(trail.xy, terrain)
     check_grid(grid.cells, what)
     if rendered:
         check_renderable(len(grid.tiles), len(biomes), length, what)
