@@ -1,5 +1,5 @@
-# Marsh: flat ground under tall dark-green reeds, sedge between pools of black standing water, a muddy track,
-# dense silvery willows, a low green-grey mist.
+# Marsh: flat ground under tall dark-green reeds, sedge between pools of black standing water, a muddy track
+# greened by algae, willow and alder carr crowding it, a low green-grey mist.
 name: wetland
 terrain:
   roll_amplitude_m: 0.8
@@ -10,7 +10,7 @@ terrain:
   banks_per_km: 1.0
   bank_height_m: [1.0, 2.0]
 trail:
-  colors: [[0.24, 0.20, 0.15], [0.19, 0.16, 0.12], [0.29, 0.24, 0.18]]
+  colors: [[0.24, 0.21, 0.15], [0.18, 0.19, 0.12], [0.27, 0.26, 0.17]]
   rut_color: [0.08, 0.07, 0.06]
   edge_softness_m: 0.7
 grass:
@@ -24,16 +24,16 @@ grass:
   tufts_per_m2: 2.5
   verge_m: 3.0
 trees:
-  density_per_ha: 60.0
+  density_per_ha: 110.0
   height_m: [4.0, 9.0]
-  trunk_color: [0.40, 0.38, 0.34]
-  crown_colors: [[0.56, 0.64, 0.54], [0.64, 0.70, 0.60], [0.50, 0.58, 0.48]]
+  trunk_color: [0.30, 0.27, 0.22]
+  crown_colors: [[0.30, 0.40, 0.26], [0.20, 0.30, 0.17], [0.44, 0.52, 0.40]]
   conifer_fraction: 0.0
   cluster_wavelength_m: 50.0
   crown_clusters: 5
 bushes:
-  density_per_ha: 90.0
-  height_m: [0.6, 1.9]
+  density_per_ha: 250.0
+  height_m: [0.8, 2.2]
   colors: [[0.12, 0.26, 0.12], [0.18, 0.32, 0.16], [0.10, 0.20, 0.10]]
   clusters: 3
 rocks:
@@ -58,7 +58,7 @@ texture:
   grain_contrast: 0.5
   patch_contrast: 0.45
   texels_per_m: 10
-  colour_overlap: 0.75
+  colour_overlap: 0.85
 sequences:
   sun_azimuth_offset_deg: [-70.0, 70.0]
   sun_elevation_offset_deg: [-25.0, 15.0]
