@@ -16,6 +16,7 @@ import numpy as np
 from scipy import stats
 
 from scenarios.methods import LABELS, REFERENCES
+from scenarios.paper_tables import beside_paper, beside_paper_lines
 from scenarios.schema import load_scenario
 from sim.output_dir import mark
 
@@ -243,7 +244,10 @@ def _table_lines(title: str, scenarios: tuple, metrics: tuple, results: dict, da
                 ranked = method not in ("alter", *REFERENCES) and m not in UNRANKED and "alter" in methods
                 cells.append(cell(vals, ordering_mark(values("alter", s, m), vals) if ranked else ""))
         lines.append(f"| {LABELS[method]} | " + " | ".join(cells) + " |")
-    return lines + ["", ORDERING_LEGEND, ""]
+    beside = beside_paper(tuple(scenarios), tuple(metrics), data.get(title, {}))
+    if beside:
+        data.setdefault("beside the paper", {})[title] = beside
+    return lines + ["", ORDERING_LEGEND, "", *beside_paper_lines(beside)]
 
 
 ALL = "all"
