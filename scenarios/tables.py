@@ -96,9 +96,13 @@ def recorded_sweep(out: Path) -> Sweep | None:
     path = out / "sweep.json"
     if not path.is_file():
         return None
-    raw = json.loads(path.read_text())
-    return Sweep(int(raw["seeds"]), {k: int(v) for k, v in raw["seeds_of"].items()}, raw["profile"],
-                 raw.get("recipe"))
+    try:
+        raw = json.loads(path.read_text())
+        return Sweep(int(raw["seeds"]), {k: int(v) for k, v in raw["seeds_of"].items()}, raw["profile"],
+                     raw.get("recipe"))
+    except (ValueError, KeyError, TypeError, AttributeError):
+        raise ValueError(f"{path}: not the record of an `alter-sim tables` sweep (another command's output?); "
+                         f"use another --out") from None
 
 
 def _refuse_other_settings(out: Path, sweep: Sweep) -> None:

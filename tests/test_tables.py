@@ -194,3 +194,20 @@ def test_the_optional_tables_add_their_scenarios_to_the_paper_three():
     assert {"forest2_from_forest1", "hill2_from_hill1", "forest_hill_forest"} <= set(both)
     for name in both:
         load_scenario(name)
+
+
+def test_another_commands_output_is_refused_as_a_sweep_on_one_line(tmp_path, capsys):
+    """A directory ``alter-sim sweep`` wrote (its sweep.json is a sweep spec) is not taken for a tables sweep."""
+    import json
+
+    from scenarios.cli import main
+    from sim.output_dir import mark
+
+    out = tmp_path / "other"
+    (out / "runs" / "forest_seq1-seed0").mkdir(parents=True)
+    (out / "sweep.json").write_text(json.dumps({"written_by": "alter-sim", "spec": {"name": "x", "seeds": 3}}))
+    mark(out)
+    assert main(["tables", "--out", str(out), "--tables-only"]) == 2
+    err = capsys.readouterr().err
+    assert "not the record of an `alter-sim tables` sweep" in err and len(err.strip().splitlines()) == 1
+    assert not (out / "tables.md").exists()
