@@ -17,9 +17,13 @@ WITHIN = 0.10
 
 
 @lru_cache(maxsize=1)
+def _paper() -> dict:
+    return read_mapping(PAPER_FILE, "paper tables", "paper tables")
+
+
 def paper_cells() -> dict[tuple[str, str, str], float]:
     """(scenario, metric, method) -> the paper's value."""
-    raw = read_mapping(PAPER_FILE, "paper tables", "paper tables")
+    raw = _paper()
     return {(scenario, metric, method): float(v)
             for scenario, entry in raw["cells"].items()
             for method, values in entry["methods"].items()
@@ -28,7 +32,7 @@ def paper_cells() -> dict[tuple[str, str, str], float]:
 
 def paper_rows() -> dict[str, str]:
     """Our method -> the paper's row that stands beside it."""
-    return dict(read_mapping(PAPER_FILE, "paper tables", "paper tables")["rows"])
+    return dict(_paper()["rows"])
 
 
 def beside_paper(scenarios: tuple, metrics: tuple, ours: dict[str, dict[str, list[float]]]) -> dict[str, dict]:
